@@ -514,6 +514,20 @@ def mesh_stiffness_table(
     )
 
 
+def band_limited(table: np.ndarray, pass_order: float, stop_order: float) -> np.ndarray:
+    """A table over one revolution with its orders above ``stop_order`` removed.
+
+    Orders up to ``pass_order`` are kept whole and those between fade with a raised cosine,
+    which rings less at the steps of single and double tooth contact than a sharp cut.
+    """
+    spectrum = np.fft.rfft(table)
+    if stop_order >= spectrum.size - 1:
+        return table
+    fade = np.clip((stop_order - np.arange(spectrum.size)) / (stop_order - pass_order), 0, 1)
+    return np.ascontiguousarray(np.fft.irfft(spectrum * np.sin(0.5 * np.pi * fade) ** 2,
+                                             table.size))
+
+
 @njit(cache=True, error_model="numpy")
 def table_lookup(table: np.ndarray, angle: float) -> float:
     """Periodic linear interpolation of ``table`` (uniform over one revolution) at ``angle``."""

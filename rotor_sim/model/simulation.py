@@ -36,6 +36,7 @@ from rotor_sim.model.mesh_stiffness import (
     GearPair,
     ToothCrack,
     ToothSpall,
+    band_limited,
     mesh_force,
     mesh_stiffness_table,
 )
@@ -59,6 +60,8 @@ from rotor_sim.model.support_element import SpringDamper
 REBUILD_SPEED_CHANGE = 0.02
 MAX_LOOP_GAIN = 0.25  # spectral radius of K_t·Y1 allowed for the explicit contact forces
 MESH_POINTS_PER_TOOTH = 256
+#: The kernel's mesh tables keep the orders below 0.40 x the output rate and none above 0.48 x
+MESH_BAND = (0.40, 0.48)
 TRACK_SPACING = 0.025  # m between rail irregularity samples
 TRACK_LENGTH = 2000.0  # m of rail profile (periodic)
 CHANNELS = ("ax", "ay", "az", "tacho")
@@ -384,6 +387,20 @@ class Simulation:
         self.mesh_pair = pair
         self.mesh_error = np.ascontiguousarray(table.error)
         return np.ascontiguousarray(table.stiffness)
+
+    def sampled_mesh_tables(self) -> tuple[np.ndarray, np.ndarray]:
+        """Mesh stiffness (N/m) and error (m) tables as the kernel samples them at the
+        current speed: without the pinion orders above the output band.
+
+        Sampled at the internal rate, the mesh harmonics above its Nyquist (the stiffness
+        steps between single and double contact have many) alias into the band as lines at
+        |m·f_mesh − j·f_in|: at 246 km/h, harmonic 34 came out at 462 Hz with 1.2 m/s²
+        where the dense reference has 3e-4 m/s². Above the output band they could reach
+        the output only so.
+        """
+        pinion_hz = self._speed / self.wheel_radius / self.axle_ratio / (2 * math.pi)
+        orders = [band * self.fs_out / max(pinion_hz, 1e-9) for band in MESH_BAND]
+        return (band_limited(self.mesh_table, *orders), band_limited(self.mesh_error, *orders))
 
     def _linear_contact_matrix(self, stiffness: np.ndarray) -> np.ndarray:
         """Σ Pᵀ K P of the contacts for per-contact tangent stiffnesses (bearings 2x2 each,
@@ -716,7 +733,7 @@ class Simulation:
         ok = _advance(
             self._wr, self._wi, self._u, self._u_prev, self._kernel_arrays,
             self._tangents_packed, float(np.mean(self.mesh_table)),
-            self.mesh_table, self.mesh_error, self.mesh.backlash,
+            *self._sampled_mesh, self.mesh.backlash,
             self.contacts.bearing_params, self.contacts.wheel_params,
             self.wheel_offsets(axle_angle, distance), cage, axle_angle, pinion_angle, acc,
         )
@@ -798,6 +815,7 @@ class Simulation:
         w = propagator.decay * z + propagator.hold0 @ inputs + propagator.hold1[:, -1]
         self._wr = np.ascontiguousarray(w.real)
         self._wi = np.ascontiguousarray(w.imag)
+        self._sampled_mesh = self.sampled_mesh_tables()
 
     def _modal_state(self) -> np.ndarray:
         """z_k of the current step from the kernel state w_{k-1} and u_k."""
@@ -832,6 +850,8 @@ class Simulation:
             self._speed = scenario.operation.speed_at(self.time)
             n = self._n_reduced
             self._set_propagator(self._build_propagator(self._speed), q_qdot[:n], q_qdot[n:])
+        else:
+            self._sampled_mesh = self.sampled_mesh_tables()
 
     def _rebuild(self, speed_mps: float) -> None:
         """New propagator at a new speed; the physical state carries over."""

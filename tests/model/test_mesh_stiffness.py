@@ -10,6 +10,7 @@ from rotor_sim.model.mesh_stiffness import (
     GearPair,
     ToothCrack,
     ToothSpall,
+    band_limited,
     mesh_force,
     mesh_stiffness_table,
     table_lookup,
@@ -204,3 +205,15 @@ def test_lookup_is_periodic(healthy):
     assert table_lookup(k, 0.0) == k[0]
     assert table_lookup(k, 2 * np.pi * 7) == pytest.approx(k[0])
     assert table_lookup(k, -2 * np.pi / 4096) == pytest.approx(k[-1])
+
+
+def test_band_limit_keeps_low_orders_whole_and_removes_high_ones(healthy):
+    # Fourier series of the periodic table: orders <= pass unchanged, none above stop.
+    k = healthy.stiffness
+    limited = band_limited(k, 200.0, 240.0)
+    before, after = np.fft.rfft(k), np.fft.rfft(limited)
+    assert np.abs(after[:201] - before[:201]).max() < 1e-9 * abs(before[0])
+    assert np.abs(after[240:]).max() < 1e-9 * abs(before[0])
+    assert 0.0 < abs(after[220]) < abs(before[220])
+    assert limited.mean() == pytest.approx(k.mean(), rel=1e-12)
+    assert band_limited(k, 5000.0, 6000.0) is k  # nothing above the table's own orders
