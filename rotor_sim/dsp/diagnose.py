@@ -53,7 +53,7 @@ from scipy.stats import gamma
 from rotor_sim.dsp.envelope import band_bins, ses_power
 from rotor_sim.dsp.errors import SignalError
 from rotor_sim.dsp.kurtogram import fast_kurtogram
-from rotor_sim.dsp.order_tracking import angular_resample, time_synchronous_average
+from rotor_sim.dsp.order_tracking import angular_resample
 from rotor_sim.dsp.prewhiten import whiten_spectrum
 from rotor_sim.dsp.signals import as_channels, check_rate, segments
 from rotor_sim.model.kinematics import (
@@ -148,7 +148,7 @@ class DiagnosisConfig:
     segment_s: float | None = None
     max_level: int = 2
     sideband_orders: int = 10
-    sideband_detect_db: float = 14.0
+    sideband_detect_db: float = 11.0
     preprocessing: tuple[str, ...] = ("cpw",)
     band_selection: str = "evidence"
     false_alarm: float = 1e-4
@@ -686,10 +686,16 @@ def synchronous_orders(
 
     The window is resampled at equal angles of the shaft
     (:func:`rotor_sim.dsp.order_tracking.angular_resample`) and averaged over whole
-    revolutions (TSA; Stewart 1977, McFadden 1987). What stays is locked to that shaft; the
-    noise each order is judged against is what the average removed: the non-synchronous
-    part's energy at the same order, divided by revolutions x (revolutions - 1) (the
-    variance of a mean). With Gaussian noise, signal / noise at one order is F(2, 2·(revs - 1)).
+    revolutions (TSA; Stewart 1977, McFadden 1987). Over R whole turns the TSA's order o is
+    bin o·R of the whole record's DFT, divided by R (Braun 1975): what stays is locked to
+    that shaft. The noise each order is judged against is the mean of the R - 1 bins
+    around it, the fractional orders o - 1/2 < k/R < o + 1/2 that the average removes,
+    divided by R² alike. With Gaussian noise, signal / noise at one order is
+    F(2, 2·(R - 1)). (The variance over turns of each turn's own DFT estimates the same
+    share only for white noise: each turn's rectangular window leaks the strong low-order
+    content of the rail into every order, and at 300 km/h that put the share of a healthy
+    engine 20 dB above what its TSA held.) Non-synchronous lines within half an order count
+    as noise, so the share errs high.
 
     Args:
         chans: window, (channels, samples).
@@ -701,19 +707,18 @@ def synchronous_orders(
         ``(signal, noise, revolutions)``: per channel and order, shape (channels, k), the
         TSA's energy and the noise's expected share of it (same units), and how many whole
         turns were averaged; None below MIN_REVOLUTIONS turns or when an order is not below
-        half of :func:`angular_rate` (callers keep their orders below it). Non-synchronous
-        lines count as noise, so the share errs high.
+        half of :func:`angular_rate` (callers keep their orders below it).
     """
     resampled, per_rev, _ = angular_resample(chans, fs, shaft_hz,
                                              samples_per_rev=angular_rate(fs, shaft_hz))
     revs = resampled.shape[-1] // per_rev
     if revs < MIN_REVOLUTIONS or orders.size == 0 or orders.max() >= per_rev // 2:
         return None
-    turns = resampled[..., : revs * per_rev].reshape(chans.shape[0], revs, per_rev)
-    tsa = time_synchronous_average(resampled, per_rev)
-    signal = np.abs(sfft.rfft(tsa, axis=-1)[..., orders]) ** 2
-    rest = sfft.rfft(turns - tsa[:, None, :], axis=-1)[..., orders]
-    noise = (np.abs(rest) ** 2).sum(axis=-2) / (revs * (revs - 1))
+    power = np.abs(sfft.rfft(resampled[..., : revs * per_rev], axis=-1)) ** 2 / revs**2
+    offsets = np.arange(-((revs - 1) // 2), revs // 2 + 1)
+    offsets = offsets[offsets != 0]
+    signal = power[..., orders * revs]
+    noise = power[..., orders[:, None] * revs + offsets].mean(axis=-1)
     return signal, noise, int(revs)
 
 
@@ -769,8 +774,8 @@ def gear_finding(
     gear and channel (Bonferroni), and never below ``sideband_detect_db``: healthy engine
     windows carry some shaft-locked content of their own, which noise statistics alone would
     call a fault: in 140 healthy windows at 40-320 km/h (``benchmarks/detection.py``, seeds
-    1000 + i of 40 and of 100 windows) the pinion's margin stays under 5.5 dB but once
-    reaches 13.1 dB (seed 1008, 97 km/h, one channel); the axle's under 7.5 dB.
+    1000 + i of 40 and of 100 windows) the largest margin of either gear is 7.8 dB (seed
+    1040, 153 km/h); the 11 dB floor keeps 3 dB above it.
 
     Args:
         chans: window, (channels, samples).
@@ -851,9 +856,10 @@ def polygon_finding(
     the wheel). Each order's ``margin`` is its TSA energy over the noise share at that same
     order (:func:`synchronous_orders`), F(2, 2·(revs - 1))-distributed for noise, and the
     threshold is that distribution's quantile at ``false_alarm`` shared over every order and
-    channel looked at (Bonferroni). In 100 healthy engine windows at 40-320 km/h (seeds
-    1000 + i, ``benchmarks/detection.py``) the largest margin stays 2.6 dB under its
-    threshold; the amplitude spectrum's N x axle lines over their median floor alarmed in 38.
+    channel looked at (Bonferroni). In 140 healthy engine windows at 40-320 km/h (seeds
+    1000 + i of 40 and of 100 windows, ``benchmarks/detection.py``) the largest margin,
+    11.1 dB (order 2, 306 km/h), stays 0.4 dB under its threshold; the amplitude spectrum's
+    N x axle lines over their median floor alarmed in 38 of 100.
 
     An order on a pinion harmonic (n·z1/z2 a whole number: with 14/63 teeth, orders 9, 18,
     27, ...) is locked to the axle as well and cannot be told from the pinion's own lines

@@ -22,6 +22,7 @@ from rotor_sim.dsp.diagnose import (
     analyse_tracked,
     diagnose,
     noise_margin_db,
+    synchronous_orders,
     verdict,
 )
 from rotor_sim.dsp.errors import SignalError
@@ -140,6 +141,24 @@ def test_a_cracked_pinion_tooth_fills_the_mesh_sideband_family(rng):
     assert findings[0].frequency_hz == pytest.approx(14 * pinion_hz)  # the mesh frequency
     assert findings[0].sideband_hz == pytest.approx(pinion_hz)  # the cracked pinion's speed
     assert findings[0].method == "synchronous average"
+
+
+def test_synchronous_noise_share_ignores_strong_content_below_the_first_order(rng):
+    # White noise (σ = 1) alone: each order's TSA energy over its noise share is
+    # F(2, 2(R - 1)), mean ≈ 1. A sine of amplitude a at a whole order o puts (a·P/2)² in
+    # the TSA against a share P/R (P samples per turn, R turns): 0.05 at order 40 with
+    # P = 640, R = 80 stands at 32, 15 dB. A rail-like sine 30 x the noise at 0.37 orders
+    # must change neither: a per-turn DFT leaks it into every order (as 1/o²), which put
+    # a healthy engine's share 20 dB too high at 300 km/h, and the line here at 1 dB.
+    shaft_hz = 20.0
+    x = (rng.standard_normal((1, N)) + 30.0 * np.sin(2 * np.pi * 0.37 * shaft_hz * T)
+         + 0.05 * np.sin(2 * np.pi * 40 * shaft_hz * T))
+    orders = np.arange(5, 100)
+    signal, noise, revs = synchronous_orders(x, FS, shaft_hz, orders)
+    ratio = signal[0] / noise[0]
+    assert revs == 80
+    assert np.mean(np.delete(ratio, 35)) == pytest.approx(1.0, abs=0.35)  # 94 orders: 3.4 σ
+    assert 10 * math.log10(ratio[35]) == pytest.approx(15.0, abs=4.0)  # F(2, 158) spread
 
 
 def test_wheel_polygon_line(rng):
