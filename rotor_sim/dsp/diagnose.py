@@ -689,13 +689,13 @@ def synchronous_orders(
     revolutions (TSA; Stewart 1977, McFadden 1987). Over R whole turns the TSA's order o is
     bin o·R of the whole record's DFT, divided by R (Braun 1975): what stays is locked to
     that shaft. The noise each order is judged against is the mean of the R - 1 bins
-    around it, the fractional orders o - 1/2 < k/R < o + 1/2 that the average removes,
-    divided by R² alike. With Gaussian noise, signal / noise at one order is
-    F(2, 2·(R - 1)). (The variance over turns of each turn's own DFT estimates the same
-    share only for white noise: each turn's rectangular window leaks the strong low-order
-    content of the rail into every order, and at 300 km/h that put the share of a healthy
-    engine 20 dB above what its TSA held.) Non-synchronous lines within half an order count
-    as noise, so the share errs high.
+    nearest it, k = o·R + j for j = -⌊(R - 1)/2⌋ .. ⌊R/2⌋ except 0: the fractional orders
+    within half an order that the average removes, divided by R² alike. With Gaussian
+    noise, signal / noise at one order is F(2, 2·(R - 1)). (The variance over turns of
+    each turn's own DFT estimates the same share only for white noise: each turn's
+    rectangular window leaks the strong low-order content of the rail into every order, and
+    at 300 km/h that put the share of a healthy engine 20 dB above what its TSA held.)
+    Non-synchronous lines within half an order count as noise, so the share errs high.
 
     Args:
         chans: window, (channels, samples).
@@ -706,13 +706,14 @@ def synchronous_orders(
     Returns:
         ``(signal, noise, revolutions)``: per channel and order, shape (channels, k), the
         TSA's energy and the noise's expected share of it (same units), and how many whole
-        turns were averaged; None below MIN_REVOLUTIONS turns or when an order is not below
-        half of :func:`angular_rate` (callers keep their orders below it).
+        turns were averaged; None below MIN_REVOLUTIONS turns or when an order is not
+        between 1 and half of :func:`angular_rate` (callers keep their orders inside).
     """
     resampled, per_rev, _ = angular_resample(chans, fs, shaft_hz,
                                              samples_per_rev=angular_rate(fs, shaft_hz))
     revs = resampled.shape[-1] // per_rev
-    if revs < MIN_REVOLUTIONS or orders.size == 0 or orders.max() >= per_rev // 2:
+    if (revs < MIN_REVOLUTIONS or orders.size == 0 or orders.min() < 1
+            or orders.max() >= per_rev // 2):
         return None
     power = np.abs(sfft.rfft(resampled[..., : revs * per_rev], axis=-1)) ** 2 / revs**2
     offsets = np.arange(-((revs - 1) // 2), revs // 2 + 1)

@@ -60,8 +60,9 @@ from rotor_sim.model.support_element import SpringDamper
 REBUILD_SPEED_CHANGE = 0.02
 MAX_LOOP_GAIN = 0.25  # spectral radius of K_t·Y1 allowed for the explicit contact forces
 MESH_POINTS_PER_TOOTH = 256
-#: The kernel's mesh tables keep the orders below 0.40 x the output rate and none above 0.48 x
-MESH_BAND = (0.40, 0.48)
+#: The kernel's mesh tables keep the orders below the DAQ's alias-free band edge (0.45 x the
+#: output rate, ``sensors.Daq.passband``) whole and none above the output Nyquist
+MESH_BAND = (0.45, 0.50)
 TRACK_SPACING = 0.025  # m between rail irregularity samples
 TRACK_LENGTH = 2000.0  # m of rail profile (periodic)
 CHANNELS = ("ax", "ay", "az", "tacho")
@@ -390,13 +391,15 @@ class Simulation:
 
     def sampled_mesh_tables(self) -> tuple[np.ndarray, np.ndarray]:
         """Mesh stiffness (N/m) and error (m) tables as the kernel samples them at the
-        current speed: without the pinion orders above the output band.
+        current speed: the pinion orders inside the output band whole, none above its
+        Nyquist (``MESH_BAND``).
 
         Sampled at the internal rate, the mesh harmonics above its Nyquist (the stiffness
         steps between single and double contact have many) alias into the band as lines at
         |m·f_mesh − j·f_in|: at 246 km/h, harmonic 34 came out at 462 Hz with 1.2 m/s²
         where the dense reference has 3e-4 m/s². Above the output band they could reach
-        the output only so.
+        the output only so. The cut rings at the contact steps (the least stiffness at
+        61.7 km/h is 6 % lower than the table's).
         """
         pinion_hz = self._speed / self.wheel_radius / self.axle_ratio / (2 * math.pi)
         orders = [band * self.fs_out / max(pinion_hz, 1e-9) for band in MESH_BAND]

@@ -214,6 +214,7 @@ def test_band_limit_keeps_low_orders_whole_and_removes_high_ones(healthy):
     before, after = np.fft.rfft(k), np.fft.rfft(limited)
     assert np.abs(after[:201] - before[:201]).max() < 1e-9 * abs(before[0])
     assert np.abs(after[240:]).max() < 1e-9 * abs(before[0])
-    assert 0.0 < abs(after[220]) < abs(before[220])
+    # raised-cosine fade: sin²(π/2 · 3/4) a quarter of the way in
+    assert abs(after[210]) == pytest.approx(np.sin(0.375 * np.pi) ** 2 * abs(before[210]))
     assert limited.mean() == pytest.approx(k.mean(), rel=1e-12)
     assert band_limited(k, 5000.0, 6000.0) is k  # nothing above the table's own orders

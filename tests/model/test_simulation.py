@@ -197,9 +197,9 @@ def test_cage_slip_is_block_independent_and_keeps_a_bounded_history():
 
 @pytest.mark.parametrize(("name", "speed_kmh"), [("outer_race", 61.7), ("healthy", 246.46)])
 def test_halving_the_internal_step_changes_the_spectrum_by_under_two_percent(name, speed_kmh):
-    # At 246.46 km/h mesh harmonics 34 and 69, sampled at 51.2 and 102.4 kHz, fell on
-    # 462 Hz (1.2 m/s²) and 568 Hz (0.09 m/s²) before the kernel's mesh tables were band
-    # limited (the spectrum then changed by 4.3 %); the dense reference has neither line.
+    # At 246.46 km/h mesh harmonic 34, sampled at 51.2 kHz, fell on 462 Hz (1.2 m/s²)
+    # before the kernel's mesh tables were band limited (the spectrum then changed by 4.3 %
+    # from 2x to 4x oversampling); the dense reference has no such line.
     spectra = []
     for oversampling in (2, 4):
         chosen = scenario(name, oversampling=oversampling, noise_density=0.0)
