@@ -725,27 +725,34 @@ def synchronous_orders(
 
 def synchronous_sideband_energy(
     chans: np.ndarray, fs: float, shaft_hz: float, teeth: int, config: DiagnosisConfig
-) -> tuple[np.ndarray, np.ndarray, int, int] | None:
-    """Energy of a gear's mesh sideband family in its time-synchronous average, and of noise.
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int] | None:
+    """Energy of a gear's mesh sideband orders in its time-synchronous average, and of noise.
 
     The TSA of the gear's shaft (:func:`synchronous_orders`) with the mesh harmonics removed
     and the orders h·z ± n kept, the residual signal of NA4 (Zakrajsek, Townsend & Decker,
     NASA TM-105950, 1993; Samuel & Pines, JSV 282 (2005) review): a localized tooth fault
-    (crack, pit) disturbs one mesh per turn and spreads energy over the whole family
-    n = 1..N, healthy teeth leave it at the noise.
+    (crack, pit) disturbs one mesh per turn and spreads energy over the family n = 1..N,
+    healthy teeth leave it at the noise.
 
     Returns:
-        ``(signal, noise, orders, noise_dof)``: per channel the family's energy in the TSA
-        and the noise's expected share of it (same units), how many orders were summed and
-        how many complex values per channel the noise share rests on; None when the
-        window holds fewer than MIN_REVOLUTIONS turns or no order fits.
+        ``(signal, noise, orders, revolutions)``: per channel and order, shape (channels,
+        k), the TSA's energy and the noise's expected share of it (same units), the orders
+        and how many turns were averaged; None when the window holds fewer than
+        MIN_REVOLUTIONS turns or no order fits.
     """
     orders = sideband_orders(teeth, config, angular_rate(fs, shaft_hz))
     energy = synchronous_orders(chans, fs, shaft_hz, orders)
     if energy is None:
         return None
     signal, noise, revs = energy
-    return signal.sum(axis=-1), noise.sum(axis=-1), int(orders.size), int(orders.size) * (revs - 1)
+    return signal, noise, orders, revs
+
+
+def _ratio_db(signal: np.ndarray, noise: np.ndarray) -> np.ndarray:
+    """10·log10(signal / noise), -inf where a channel has neither (0/0: no signal)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = 10.0 * np.log10(signal / noise)
+    return np.where(np.isnan(ratio), -np.inf, ratio)
 
 
 def sideband_threshold_db(orders: int, noise_dof: int, false_alarm: float) -> float:
@@ -767,16 +774,27 @@ def gear_finding(
     config: DiagnosisConfig,
     average: Callable[[str, np.ndarray, float], tuple[np.ndarray, int]] | None = None,
 ) -> Finding:
-    """Gear verdict: the mesh sideband family in the time-synchronous average of each gear.
+    """Gear verdict: the mesh sideband orders in the time-synchronous average of each gear.
 
-    ``margin_db`` is 10·log10 of the family's TSA energy over its noise share (see
-    :func:`synchronous_sideband_energy`) on the gear and channel where it is largest; it is
-    detected above the F-distribution's ``false_alarm`` quantile, shared out over every
-    gear and channel (Bonferroni), and never below ``sideband_detect_db``: healthy engine
-    windows carry some shaft-locked content of their own, which noise statistics alone would
-    call a fault: in 140 healthy windows at 40-320 km/h (``benchmarks/detection.py``, seeds
-    1000 + i of 40 and of 100 windows) the largest margin of either gear is 7.8 dB (seed
-    1040, 153 km/h); the 11 dB floor keeps 3 dB above it.
+    Two statistics on each gear's sideband orders (see :func:`synchronous_sideband_energy`),
+    each judged against the F-distribution's ``false_alarm`` quantile shared out over every
+    test (Bonferroni) and never below ``sideband_detect_db``:
+
+    - the family: its TSA energy summed over the orders, over the noise share, per channel
+      (a fault spreading over many sidebands);
+    - the strongest single order among those that are not whole orders of the axle (on the
+      pinion of 14/63 teeth, the odd orders): a fault whose response sits in a few
+      sidebands (the 0.5 mm crack of the engine: one order 23-27 dB at 60-150 km/h, its
+      family 6-10 dB). Orders the axle shares (the axle gear's, the pinion's even ones)
+      are left to the family: the wheels turn with the axle, and a polygon or the healthy
+      engine's axle-locked content fills single axle orders.
+
+    The finding reports the statistic, gear and channel that stands furthest over its
+    threshold. Healthy engine windows carry some shaft-locked content of their own, which
+    noise statistics alone would call a fault: in 140 healthy windows at 40-320 km/h
+    (``benchmarks/detection.py``, seeds 1000 + i of 40 and of 100 windows) the largest
+    family margin of either gear is 7.8 dB (seed 1040, 153 km/h) and the largest single
+    pinion odd order 10.6 dB (seed 1097, 314 km/h); the 11 dB floor keeps above both.
 
     Args:
         chans: window, (channels, samples).
@@ -786,35 +804,43 @@ def gear_finding(
         df: bin spacing, Hz.
         mesh_hz: mesh frequency, Hz.
         shafts: (speed in Hz, teeth) of each gear's shaft: the pinion's, the axle's.
-        config: thresholds, harmonics and sideband orders.
+        config: thresholds, harmonics and sideband orders (``config.gear`` set).
         average: as for :func:`analyse` (``"gear"``: the energies, so the noise steadies).
     """
-    best: tuple | None = None
-    looked = 0
+    axle_teeth = config.gear.gear_teeth
+    # (margins (channels, k), orders summed per margin, noise turns, shaft Hz, order of each
+    # margin column or None for the family) of each test
+    tests = []
     for shaft_hz, teeth in shafts:
         energy = synchronous_sideband_energy(chans, fs, shaft_hz, teeth, config)
         if energy is None:
             continue
-        signal, noise, orders, noise_dof = energy
+        signal, noise, orders, revs = energy
         windows = 1
         if average is not None:
-            mean, windows = average(f"gear {teeth}", np.stack((signal, noise)), shaft_hz)
-            signal, noise = mean
-        with np.errstate(divide="ignore", invalid="ignore"):
-            margin = 10.0 * np.log10(signal / noise)
-        margin = np.where(np.isnan(margin), -np.inf, margin)  # 0/0: a channel without signal
-        looked += margin.size
-        ch = int(np.argmax(margin))
-        if best is None or margin[ch] > best[0]:
-            per_channel = tuple(float(m) for m in margin)
-            best = (float(margin[ch]), ch, shaft_hz, orders, noise_dof * windows, per_channel)
-    if best is None:
+            (signal, noise), windows = average(f"gear {teeth}", np.stack((signal, noise)),
+                                               shaft_hz)
+        turns = (revs - 1) * windows
+        family = _ratio_db(signal.sum(axis=-1, keepdims=True), noise.sum(axis=-1, keepdims=True))
+        tests.append((family, orders.size, turns, shaft_hz, None))
+        own = (orders * axle_teeth) % teeth != 0
+        if own.any():
+            tests.append((_ratio_db(signal[:, own], noise[:, own]), 1, turns, shaft_hz,
+                          orders[own]))
+    if not tests:
         return _too_short(GEAR, mesh_hz, df)
-    value, ch, shaft_found, orders, noise_dof, per_channel = best
-    threshold = max(
-        config.sideband_detect_db,
-        sideband_threshold_db(orders, noise_dof, config.false_alarm / max(looked, 1)),
-    )
+    looked = sum(t[0].size for t in tests)
+    best = None
+    for margins, orders, turns, shaft_hz, columns in tests:
+        threshold = max(config.sideband_detect_db,
+                        sideband_threshold_db(orders, orders * turns, config.false_alarm / looked))
+        ch, col = np.unravel_index(int(np.argmax(margins)), margins.shape)
+        if best is None or margins[ch, col] - threshold > best[0] - best[1]:
+            method = "synchronous average" if columns is None else \
+                f"synchronous average, order {columns[col]}"
+            best = (float(margins[ch, col]), threshold, int(ch), shaft_hz, margins[:, col],
+                    method)
+    value, threshold, ch, shaft_found, per_channel, method = best
     centres = np.array(
         [
             h * mesh_hz + sign * k * shaft_found
@@ -833,9 +859,9 @@ def gear_finding(
         margin_db=value,
         level=_level(value, detected, config),
         threshold_db=threshold,
-        harmonics_db=per_channel,
+        harmonics_db=tuple(float(m) for m in per_channel),
         sidebands_db=tuple(float(m) for m in sidebands),
-        method="synchronous average",
+        method=method,
         channel=ch,
         sideband_hz=shaft_found,
     )

@@ -140,7 +140,26 @@ def test_a_cracked_pinion_tooth_fills_the_mesh_sideband_family(rng):
     assert verdict(findings) == [GEAR]
     assert findings[0].frequency_hz == pytest.approx(14 * pinion_hz)  # the mesh frequency
     assert findings[0].sideband_hz == pytest.approx(pinion_hz)  # the cracked pinion's speed
-    assert findings[0].method == "synchronous average"
+    assert findings[0].method.startswith("synchronous average")
+
+
+def test_one_strong_pinion_sideband_is_a_gear_fault_one_axle_order_is_not(rng):
+    # The engine's 0.5 mm crack answers in a few sidebands (one order 23-27 dB over the
+    # noise, its family of 46 orders 6-10 dB). A sine of amplitude a at a whole order of a
+    # shaft with P samples per turn over R turns stands (a·P/2)²/(P/R) = a²·P·R/4 over the
+    # white noise (σ = 1): 0.08 at pinion order 9 (22.5 Hz: P = 569, R = 90) 82, 19 dB;
+    # the family of 46 orders (82 + 46)/46, 4.4 dB. The same at axle order 60, in the axle
+    # gear's family 63 ± 10 but a wheel's order too, is left to that family (3.7 dB).
+    gear = GearMesh(14, 63)
+    axle_hz = 5.0
+    config = DiagnosisConfig(gear=gear)
+    pinion = rng.standard_normal(N) + 0.08 * np.sin(2 * np.pi * 9 * gear.pinion_hz(axle_hz) * T)
+    found = diagnose(pinion, FS, axle_hz, config)
+    assert verdict(found) == [GEAR]
+    assert found[0].method == "synchronous average, order 9"
+    assert found[0].margin_db == pytest.approx(19.1, abs=3.0)
+    axle = rng.standard_normal(N) + 0.08 * np.sin(2 * np.pi * 60 * axle_hz * T)
+    assert verdict(diagnose(axle, FS, axle_hz, config)) == []
 
 
 def test_synchronous_noise_share_ignores_strong_content_below_the_first_order(rng):
