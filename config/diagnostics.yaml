@@ -21,10 +21,12 @@
     gear.pinion_teeth: 0       # pinion teeth z1
     gear.gear_teeth: 0         # axle gear teeth z2
     polygon_orders: [1, 2, 3]  # wheel polygon orders N looked for at N x axle speed
-    # Thresholds, from 1 s windows of the engine (benchmarks/detection.py cases, bearings on
-    # the vertical channel): 200 healthy windows at 40-320 km/h reach at most 11.7 dB on a
-    # bearing component (11.6 dB on the cage), 9.6 dB on the gear and 18.0 dB on a polygon
-    # order (judged against its own F-test threshold as well; measured 2026-12-16). At 13 dB, of the 1 s windows (hop 0.5 s) at 60/150/
+    # Thresholds, from 1 s windows of the engine (benchmarks/detection.py --window-s 1
+    # --healthy 200 --no-faults --detect-db 13, bearings on the vertical channel; measured
+    # 2026-12-16): healthy windows at 40-320 km/h reach 12.3 dB on the inner race, 11.2 on
+    # the cage, 10.4 on the gear and 13.0 on a polygon order (judged against its own F-test
+    # threshold as well); the outer race 16.1 and 13.6 dB at 79 and 81 km/h, where the mesh
+    # rings a housing resonance (README), the 2 of 200 windows that reach 13 dB. At 13 dB, of the 1 s windows (hop 0.5 s) at 60/150/
     # 300 km/h the seed's 1 mm spalls are found in 100 % (outer race), 67 % (inner) and 67 %
     # (roller; at 1/4 size 100 / 33 / 44 %); raise_after asks for two in a row.
     detect_db: 13.0            # margin over the noise floor that counts as detected, dB

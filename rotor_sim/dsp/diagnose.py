@@ -794,7 +794,7 @@ def gear_finding(
     noise statistics alone would call a fault: in 140 healthy windows at 40-320 km/h
     (``benchmarks/detection.py``, seeds 1000 + i of 40 and of 100 windows) the largest
     family margin of either gear is 7.8 dB (seed 1040, 153 km/h) and the largest single
-    pinion odd order 10.6 dB (seed 1097, 314 km/h); the 11 dB floor keeps above both.
+    pinion odd order 10.6 dB (seed 1097, 314 km/h), under the floor and the F quantile.
 
     Args:
         chans: window, (channels, samples).
