@@ -43,6 +43,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from enum import IntEnum
+from typing import NamedTuple
 
 import numpy as np
 from scipy import fft as sfft
@@ -212,11 +213,14 @@ class Finding:
         threshold_db: the margin that counts as detected for this window (``detect_db``, or
             more with few averages: :func:`thresholds_db`).
         harmonics_db: margin of each harmonic used, dB (bearings); of each channel's sideband
-            family (gear); of each polygon order's line (wheel); -inf where none found.
+            family or single order, whichever was reported (gear); of each polygon order's
+            line (wheel); -inf where none found.
         sidebands_db: margins of the sidebands, dB: BPFI ± shaft, 2·BSF ± FTF (reported, not
             required), or the gear's mesh sidebands h·f_m ± n·f_shaft in the spectrum.
         band_hz: demodulation band used, Hz (None for spectrum-based components).
-        method: ``cpw``, ``sync``, ``raw``, ``synchronous average`` or ``spectrum``.
+        method: ``cpw``, ``sync``, ``raw``, ``synchronous average`` (the gear's sideband
+            family, a polygon), ``synchronous average, order N`` (the gear's single
+            sideband order N of ``sideband_hz``) or ``spectrum``.
         channel: the channel the evidence came from.
     """
 
@@ -776,6 +780,16 @@ def sideband_threshold_db(orders: int, noise_dof: int, false_alarm: float) -> fl
     return 10.0 * math.log10(fdist.isf(false_alarm, 2 * orders, 2 * noise_dof))
 
 
+class _SidebandTest(NamedTuple):
+    """One statistic of :func:`gear_finding` on one gear's sideband orders."""
+
+    margins: np.ndarray  # dB, (channels, columns)
+    summed: int  # orders summed into each margin
+    noise_dof: int  # complex noise values per order behind each share
+    shaft_hz: float
+    orders: np.ndarray | None  # the order of each column; None: one column, the family
+
+
 def gear_finding(
     chans: np.ndarray,
     fs: float,
@@ -820,9 +834,7 @@ def gear_finding(
         average: as for :func:`analyse` (``"gear"``: the energies, so the noise steadies).
     """
     axle_teeth = config.gear.gear_teeth
-    # (margins (channels, k), orders summed per margin, noise turns, shaft Hz, order of each
-    # margin column or None for the family) of each test
-    tests = []
+    tests: list[_SidebandTest] = []
     for shaft_hz, teeth in shafts:
         energy = synchronous_sideband_energy(chans, fs, shaft_hz, teeth, config)
         if energy is None:
@@ -832,27 +844,28 @@ def gear_finding(
         if average is not None:
             (signal, noise), windows = average(f"gear {teeth}", np.stack((signal, noise)),
                                                shaft_hz)
-        turns = (revs - 1) * windows
+        noise_dof = (revs - 1) * windows  # complex noise values per order and channel
         family = _ratio_db(signal.sum(axis=-1, keepdims=True), noise.sum(axis=-1, keepdims=True))
-        tests.append((family, orders.size, turns, shaft_hz, None))
+        tests.append(_SidebandTest(family, orders.size, noise_dof, shaft_hz, None))
         own = (orders * axle_teeth) % teeth != 0
         if own.any():
-            tests.append((_ratio_db(signal[:, own], noise[:, own]), 1, turns, shaft_hz,
-                          orders[own]))
+            tests.append(_SidebandTest(_ratio_db(signal[:, own], noise[:, own]), 1, noise_dof,
+                                       shaft_hz, orders[own]))
     if not tests:
         return _too_short(GEAR, mesh_hz, df)
-    looked = sum(t[0].size for t in tests)
-    best = None
-    for margins, orders, turns, shaft_hz, columns in tests:
-        threshold = max(config.sideband_detect_db,
-                        sideband_threshold_db(orders, orders * turns, config.false_alarm / looked))
-        ch, col = np.unravel_index(int(np.argmax(margins)), margins.shape)
-        if best is None or margins[ch, col] - threshold > best[0] - best[1]:
-            method = "synchronous average" if columns is None else \
-                f"synchronous average, order {columns[col]}"
-            best = (float(margins[ch, col]), threshold, int(ch), shaft_hz, margins[:, col],
-                    method)
-    value, threshold, ch, shaft_found, per_channel, method = best
+    looked = sum(t.margins.size for t in tests)
+    best: tuple[float, float, int, _SidebandTest, int] | None = None
+    for test in tests:
+        threshold = max(config.sideband_detect_db, sideband_threshold_db(
+            test.summed, test.summed * test.noise_dof, config.false_alarm / looked))
+        ch, col = np.unravel_index(int(np.argmax(test.margins)), test.margins.shape)
+        value = float(test.margins[ch, col])
+        if best is None or value - threshold > best[0] - best[1]:
+            best = (value, threshold, int(ch), test, int(col))
+    value, threshold, ch, test, col = best
+    shaft_found, per_channel = test.shaft_hz, test.margins[:, col]
+    method = "synchronous average" if test.orders is None else \
+        f"synchronous average, order {test.orders[col]}"
     centres = np.array(
         [
             h * mesh_hz + sign * k * shaft_found
@@ -1328,6 +1341,7 @@ def _orders_to_hz(analysis: Analysis, shaft_hz: float) -> Analysis:
             frequency_hz=f.frequency_hz * shaft_hz,
             expected_hz=f.expected_hz * shaft_hz,
             band_hz=scaled(f.band_hz),
+            sideband_hz=None if f.sideband_hz is None else f.sideband_hz * shaft_hz,
         )
         for f in analysis.findings
     ]

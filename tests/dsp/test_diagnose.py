@@ -5,6 +5,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from scipy.stats import f as fdist
 
 from rotor_sim.dsp.diagnose import (
     CAGE,
@@ -73,6 +74,25 @@ def test_outer_race_impacts_found_on_one_of_three_channels(rng, nj2232, config):
     findings = diagnose(x, FS, SHAFT_HZ, config)
     assert verdict(findings) == [OUTER]
     assert next(f for f in findings if f.component == OUTER).channel == 1
+
+
+def test_an_outer_race_comb_stronger_across_the_load_is_not_a_spall(rng, nj2232, config):
+    # A spall in the load zone strikes along the load; the load zone's own varying
+    # compliance moves the ring across it more (Sunnersjö, JSV 58 (1978)). The same impacts
+    # on two channels, each with its own noise: along the load the outer race is a fault
+    # only where they are stronger than across it; the other components are not held back.
+    f = bearing_frequencies(nj2232, SHAFT_HZ)
+    hits = impacts(N, FS, f.bpfo, 3500.0, 2.0, rng)
+    x = np.column_stack([rng.standard_normal(N) + 0.5 * hits, rng.standard_normal(N) + hits])
+    along = diagnose(x, FS, SHAFT_HZ, replace(config, bearing_channels=(1,)))
+    assert verdict(along) == [OUTER]
+    across = diagnose(x, FS, SHAFT_HZ, replace(config, bearing_channels=(0,)))
+    outer = next(f for f in across if f.component == OUTER)
+    assert outer.margin_db >= outer.threshold_db and not outer.detected
+    assert verdict(across) == []
+    inner = impacts(N, FS, f.bpfi, 3500.0, 2.5, rng) * (1 + np.cos(2 * np.pi * SHAFT_HZ * T))
+    x = np.column_stack([rng.standard_normal(N) + inner, rng.standard_normal(N) + 0.5 * inner])
+    assert verdict(diagnose(x, FS, SHAFT_HZ, replace(config, bearing_channels=(1,)))) == [INNER]
 
 
 def test_bearings_are_judged_on_the_chosen_channels_only(rng, nj2232, config):
@@ -147,8 +167,8 @@ def test_one_strong_pinion_sideband_is_a_gear_fault_one_axle_order_is_not(rng):
     # The engine's 0.5 mm crack answers in a few sidebands (one order 23-27 dB over the
     # noise, its family of 46 orders 6-10 dB). A sine of amplitude a at a whole order of a
     # shaft with P samples per turn over R turns stands (a·P/2)²/(P/R) = a²·P·R/4 over the
-    # white noise (σ = 1): 0.08 at pinion order 9 (22.5 Hz: P = 569, R = 90) 82, 19 dB;
-    # the family of 46 orders (82 + 46)/46, 4.4 dB. The same at axle order 60, in the axle
+    # white noise (σ = 1): 0.08 at pinion order 9 (22.5 Hz: P = 569, R = 89) 81, 19 dB;
+    # the family of 46 orders (81 + 46)/46, 4.4 dB. The same at axle order 60, in the axle
     # gear's family 63 ± 10 but a wheel's order too, is left to that family (3.7 dB).
     gear = GearMesh(14, 63)
     axle_hz = 5.0
@@ -157,9 +177,24 @@ def test_one_strong_pinion_sideband_is_a_gear_fault_one_axle_order_is_not(rng):
     found = diagnose(pinion, FS, axle_hz, config)
     assert verdict(found) == [GEAR]
     assert found[0].method == "synchronous average, order 9"
-    assert found[0].margin_db == pytest.approx(19.1, abs=3.0)
+    assert found[0].margin_db == pytest.approx(19.1, abs=1.5)  # 200 seeds: 19.2 ± 0.8 dB
+    # Bonferroni over 1 channel x (2 families + the pinion's 24 odd orders), R - 1 = 88
+    assert found[0].threshold_db == pytest.approx(
+        max(config.sideband_detect_db, 10 * math.log10(fdist.isf(1e-4 / 26, 2, 2 * 88))))
     axle = rng.standard_normal(N) + 0.08 * np.sin(2 * np.pi * 60 * axle_hz * T)
     assert verdict(diagnose(axle, FS, axle_hz, config)) == []
+
+
+def test_order_tracked_gear_finding_reports_its_shaft_speed_in_hz(rng):
+    # Axle 4.5 -> 5.5 Hz: the window is order-tracked and analysed in orders; the finding's
+    # sideband spacing (the pinion speed) comes back in Hz at the mean speed, 22.5 Hz.
+    gear = GearMesh(14, 63)
+    axle_hz = 4.5 + T / SECONDS
+    pinion_angle = 2 * np.pi * np.cumsum(gear.pinion_hz(axle_hz)) / FS
+    x = rng.standard_normal(N) + 0.1 * np.sin(9 * pinion_angle)
+    found = analyse_tracked(x, FS, DiagnosisConfig(gear=gear), axle_hz).findings
+    assert verdict(found) == [GEAR]
+    assert found[0].sideband_hz == pytest.approx(gear.pinion_hz(5.0), rel=1e-3)
 
 
 def test_synchronous_noise_share_ignores_strong_content_below_the_first_order(rng):
