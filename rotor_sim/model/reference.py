@@ -3,11 +3,11 @@
 Same model and the same contact laws as ``simulation`` (with the mesh stiffness tables
 band-limited as the engine samples them, ``Simulation.sampled_mesh_tables``), but none of
 its numerical shortcuts: no Craig-Bampton reduction, no modal truncation, no exponential
-propagators. The full
-equations M q̈ + D q̇ + K_lin q = f + P·u(q) are stepped by Newmark's average-acceleration
-rule (trapezoidal, unconditionally stable, period error (ωh)²/12; Newmark 1959) at a step
-several times finer than the engine's, with the contact inputs u iterated to convergence
-within each step (implicit). It is slow and meant for short spans.
+propagators. The full equations M q̈ + D q̇ + K_lin q = f + P·u(q) are stepped by
+Newmark's average-acceleration rule (trapezoidal, unconditionally stable, period error
+(ωh)²/12; Newmark 1959) at a step several times finer than the engine's, with the contact
+inputs u iterated to convergence within each step (implicit). It is slow and meant for
+short spans.
 """
 
 import math
