@@ -38,11 +38,19 @@ RIGHT = (
     Case("high_order_polygon", 0.25, 300.0),
     Case("inner_race", 0.25, 300.0),
     Case("rolling_element", 0.25, 300.0),
+    # the crack's TSA noise share was 20 dB too high at 300 km/h (per-turn DFT leakage)
+    Case("root_crack", 1.0, 300.0),
+    # the 0.5 mm crack: one strong pinion sideband, a weak family
+    Case("root_crack", 0.25, 60.0),
+    Case("root_crack", 0.25, 150.0),
 )
 # Healthy windows over the speed range, with 187 km/h where the healthy bearing's
-# varying-compliance line on the longitudinal channel was strongest (benchmarks/detection.py).
-HEALTHY = tuple(Case("healthy", 1.0, float(v), 2000 + i)
-                for i, v in enumerate((*np.linspace(40.0, 320.0, 12), 187.0)))
+# varying-compliance line on the longitudinal channel was strongest (benchmarks/detection.py),
+# and 82.4 km/h (seed 1015), where the mesh rings a housing resonance and the vertical
+# channel's BPFO comb reached the outer race threshold (it is stronger across the load).
+HEALTHY = (*(Case("healthy", 1.0, float(v), 2000 + i)
+             for i, v in enumerate((*np.linspace(40.0, 320.0, 12), 187.0))),
+           Case("healthy", 1.0, 40.0 + 15 * 280.0 / 99, 1015))
 
 
 @functools.cache
