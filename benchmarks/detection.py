@@ -1,7 +1,7 @@
 """Synthetic detection matrix: every engine fault at two sizes and three speeds, and healthy runs.
 
-Run: .venv/bin/python benchmarks/detection.py [--healthy N] [--window-s S] [--speeds 60,150,300]
-     [--detect-db DB]
+Run: .venv/bin/python benchmarks/detection.py [--healthy N] [--healthy-seed BASE] [--no-faults]
+     [--window-s S] [--speeds 60,150,300] [--detect-db DB]
 
 Each case builds the engine (``rotor_sim.commands.simulate.make_simulation``) for a scenario of
 ``config/scenarios/``, at the seed's fault size and at 1/4 of it (widths and lengths of spalls,
@@ -10,9 +10,10 @@ is thrown away, then one analysis window (default 2 s, 3 channels) that is diagn
 ``DiagnosisConfig()`` defaults and the engine's own bearing geometry, gear teeth and the wheel
 polygon orders 1-3 and 18-24 (DESIGN.md §6). A case is right when its component is detected and
 no other is; a healthy window is right when nothing is. ``--healthy N`` windows use seeds
-1000 + i and speeds spread over 40-320 km/h. ``--detect-db`` replaces the default detection
-margin (6 dB, raised to the noise quantile for few averages), e.g. 13 as
-``config/diagnostics.yaml`` sets it for the live node.
+BASE + i (``--healthy-seed``, default 1000: the windows the thresholds were set on; another
+base gives windows they have not seen) and speeds spread over 40-320 km/h. ``--detect-db``
+replaces the default detection margin (6 dB, raised to the noise quantile for few averages),
+e.g. 13 as ``config/diagnostics.yaml`` sets it for the live node.
 
 The table and the counts go to stdout; one core, about 0.3 s per case.
 """
@@ -145,10 +146,11 @@ def fault_cases(speeds: tuple[float, ...], scales: tuple[float, ...] = (1.0, 0.2
     return [Case(s, k, v) for s in FAULTS for k in scales for v in speeds]
 
 
-def healthy_cases(count: int, low_kmh: float = 40.0, high_kmh: float = 320.0) -> list[Case]:
-    """``count`` healthy runs, seeds 1000 + i, speeds spread evenly over [low, high] km/h."""
+def healthy_cases(count: int, seed: int = 1000, low_kmh: float = 40.0,
+                  high_kmh: float = 320.0) -> list[Case]:
+    """``count`` healthy runs, seeds ``seed`` + i, speeds spread evenly over [low, high] km/h."""
     speeds = np.linspace(low_kmh, high_kmh, count) if count > 1 else [0.5 * (low_kmh + high_kmh)]
-    return [Case("healthy", 1.0, float(v), 1000 + i) for i, v in enumerate(speeds)]
+    return [Case("healthy", 1.0, float(v), seed + i) for i, v in enumerate(speeds)]
 
 
 COLUMNS = (OUTER, INNER, ROLLING, "bearing_cage", GEAR, POLYGON)
@@ -177,6 +179,8 @@ def main() -> None:
     parser.add_argument("--healthy", type=int, default=100, help="healthy windows (default 100)")
     parser.add_argument("--window-s", type=float, default=2.0, help="analysis window, s")
     parser.add_argument("--speeds", default="60,150,300", help="train speeds, km/h")
+    parser.add_argument("--healthy-seed", type=int, default=1000,
+                        help="seed of the first healthy window (default 1000)")
     parser.add_argument("--no-faults", action="store_true", help="healthy windows only")
     parser.add_argument("--detect-db", type=float, help="detection margin, dB (default 6)")
     args = parser.parse_args()
@@ -184,7 +188,8 @@ def main() -> None:
     start = time.perf_counter()
     cases = [] if args.no_faults else fault_cases(speeds)
     faults = [run_case(c, args.window_s, args.detect_db) for c in cases]
-    healthy = [run_case(c, args.window_s, args.detect_db) for c in healthy_cases(args.healthy)]
+    healthy = [run_case(c, args.window_s, args.detect_db)
+               for c in healthy_cases(args.healthy, args.healthy_seed)]
     print(table(faults + healthy))
     print()
     for scale in (1.0, 0.25):
