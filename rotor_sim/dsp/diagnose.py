@@ -579,15 +579,6 @@ def _too_short(component: str, expected_hz: float, df: float) -> Finding:
 def bearing_findings(bank: EnvelopeBank, config: DiagnosisConfig, shaft_hz: float) -> list[Finding]:
     """Bearing verdicts from an envelope bank, all judged in the band of strongest evidence.
 
-    With ``config.bearing_channels`` set (the direction of the load) and other channels
-    present, an outer race verdict also needs its comb at least as strong along the load
-    as across it in any band: a spall in the load zone strikes along the load, while the load zone's
-    own varying compliance (rollers entering and leaving it; Sunnersjö, JSV 58 (1978))
-    moves the ring across it more. In the engine the seed's outer race spalls stand 6.5-20
-    dB higher on the vertical channel than on the longitudinal one; healthy windows whose
-    vertical comb reaches 8-12 dB (40 and 82 km/h, where the mesh rings the housing) stand
-    10-13 dB higher on the longitudinal one.
-
     Args:
         bank: the window's (or running average's) envelope bank.
         config: thresholds and geometry.
@@ -629,9 +620,6 @@ def bearing_findings(bank: EnvelopeBank, config: DiagnosisConfig, shaft_hz: floa
     for i, (component, (line_hz, margin, per_h, sidebands)) in enumerate(evidence.items()):
         value = float(margin[ch, entry])
         detected = bool(usable[i, ch, entry] and value >= detect_db)
-        across = margin[~judged]  # every band: the compliance need not ring where a spall does
-        if component == OUTER and np.isfinite(across).any():
-            detected &= value >= float(np.nanmax(across))
         findings.append(
             Finding(
                 component=component,

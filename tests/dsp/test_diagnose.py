@@ -76,25 +76,6 @@ def test_outer_race_impacts_found_on_one_of_three_channels(rng, nj2232, config):
     assert next(f for f in findings if f.component == OUTER).channel == 1
 
 
-def test_an_outer_race_comb_stronger_across_the_load_is_not_a_spall(rng, nj2232, config):
-    # A spall in the load zone strikes along the load; the load zone's own varying
-    # compliance moves the ring across it more (Sunnersjö, JSV 58 (1978)). The same impacts
-    # on two channels, each with its own noise: along the load the outer race is a fault
-    # only where they are stronger than across it; the other components are not held back.
-    f = bearing_frequencies(nj2232, SHAFT_HZ)
-    hits = impacts(N, FS, f.bpfo, 3500.0, 2.0, rng)
-    x = np.column_stack([rng.standard_normal(N) + 0.5 * hits, rng.standard_normal(N) + hits])
-    along = diagnose(x, FS, SHAFT_HZ, replace(config, bearing_channels=(1,)))
-    assert verdict(along) == [OUTER]
-    across = diagnose(x, FS, SHAFT_HZ, replace(config, bearing_channels=(0,)))
-    outer = next(f for f in across if f.component == OUTER)
-    assert outer.margin_db >= outer.threshold_db and not outer.detected
-    assert verdict(across) == []
-    inner = impacts(N, FS, f.bpfi, 3500.0, 2.5, rng) * (1 + np.cos(2 * np.pi * SHAFT_HZ * T))
-    x = np.column_stack([rng.standard_normal(N) + inner, rng.standard_normal(N) + 0.5 * inner])
-    assert verdict(diagnose(x, FS, SHAFT_HZ, replace(config, bearing_channels=(1,)))) == [INNER]
-
-
 def test_bearings_are_judged_on_the_chosen_channels_only(rng, nj2232, config):
     # The impacts are on channel 1: judged on channels 0 and 2 they are not seen, judged on
     # 1 they are; the channel reported keeps its index in the window.
