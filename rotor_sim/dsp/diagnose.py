@@ -801,8 +801,8 @@ def gear_finding(
       sidebands (the 0.5 mm crack of the engine: one order 23-27 dB at 60-150 km/h, its
       family 6-10 dB). Orders the axle shares (the axle gear's, the pinion's even ones)
       are left to the family: the wheels turn with the axle and a polygon fills single
-      axle orders; so does, within a 2 s average's resolution, the healthy bearing's
-      5 x BPFO line at 36.08 axle orders (pinion order 8, up to 15 dB).
+      axle orders; so does, with the cage's slip, the healthy bearing's 5 x BPFO line at
+      36.08 axle orders (pinion order 8, up to 15 dB).
 
     The finding reports the statistic, gear and channel that stands furthest over its
     threshold. Healthy engine windows carry some shaft-locked content of their own, which
