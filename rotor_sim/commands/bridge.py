@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
     """Start the bridge and relay until Ctrl-C or SIGTERM."""
     from rclpy.parameter import Parameter
 
-    from rotor_sim.commands.common import ros_session
+    from rotor_sim.commands.common import ros_session, spin_until_stopped
     from rotor_sim.nodes.bridge import BridgeNode
 
     for option, pattern in (("--regex", args.regex), ("--exclude", args.exclude)):
@@ -80,8 +80,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"Foxglove bridge listening on ws://{args.host}:{node.port}", flush=True)
         try:
             executor.add_node(node)
-            while not stop:
-                executor.spin_once(timeout_sec=0.1)
+            spin_until_stopped(executor, stop)
         finally:
             node.destroy_node()
     return 0

@@ -4,14 +4,17 @@ import argparse
 import math
 import signal
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import NoReturn
+from typing import TYPE_CHECKING, NoReturn
 
 from rotor_sim.model.assembly import RotorModel, assemble
 from rotor_sim.model.config import ConfigError, load_transmission
 from rotor_sim.paths import default_config
+
+if TYPE_CHECKING:  # rclpy is imported only by the commands that run nodes
+    from rclpy.executors import Executor
 
 
 def add_config_argument(parser: argparse.ArgumentParser) -> None:
@@ -76,3 +79,11 @@ def ros_session(ros_args: list[str]) -> Iterator[tuple[object, list]]:
     finally:
         executor.shutdown()
         rclpy.try_shutdown()
+
+
+def spin_until_stopped(executor: "Executor", stop: list,
+                       done: Callable[[], bool] = lambda: False) -> None:
+    """Spin ``executor`` in 0.1 s slices until a signal filled ``stop`` (see
+    :func:`ros_session`) or ``done()`` is true."""
+    while not stop and not done():
+        executor.spin_once(timeout_sec=0.1)

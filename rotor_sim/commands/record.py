@@ -7,7 +7,7 @@ import sys
 import time
 from datetime import datetime
 
-from rotor_sim.commands.common import ros_session
+from rotor_sim.commands.common import ros_session, spin_until_stopped
 
 HELP = "Record topics into a rosbag2 bag with MCAP storage (like `ros2 bag record`)."
 
@@ -69,8 +69,8 @@ def run(args: argparse.Namespace) -> int:
         try:
             node = RecorderNode(writer, selection, queue_depth=args.queue_depth)
             executor.add_node(node)
-            while not stop and (deadline is None or time.monotonic() < deadline):
-                executor.spin_once(timeout_sec=0.1)
+            spin_until_stopped(executor, stop,
+                               lambda: deadline is not None and time.monotonic() >= deadline)
         finally:
             metadata = writer.close()
             received = dict(node.received) if node else {}

@@ -13,7 +13,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from rotor_sim.commands.common import ros_session
+from rotor_sim.commands.common import ros_session, spin_until_stopped
 from rotor_sim.nodes import SIMULATOR_NODE
 from rotor_sim.paths import config_dir
 
@@ -117,8 +117,7 @@ def run_node(args: argparse.Namespace, default_file: str, make: Callable, name: 
                           f"{', '.join(known)})", file=sys.stderr)
                     return 2
                 executor.add_node(node)
-                while not stop and not done(node):
-                    executor.spin_once(timeout_sec=0.1)
+                spin_until_stopped(executor, stop, lambda: done(node))
             finally:
                 if node is not None:
                     node.destroy_node()
