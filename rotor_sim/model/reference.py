@@ -54,7 +54,7 @@ def reference_housing_acceleration(
     sensor = np.array(model.housing_dofs[sim.scenario.sensor.housing])
     q0 = sim.q0.copy()
     _newmark(M, D, K, inverse, sim._P, sim._loads, q0, h, beta, gamma,
-             sim._tangents_packed, float(np.mean(sim.mesh_table)), *sim.sampled_mesh_tables(),
+             sim._tangents_packed, sim.mesh_mean, *sim.sampled_mesh_tables(),
              sim.mesh.backlash, c.bearing_params, c.wheel_params,
              sim.wheel_offsets(np.zeros(1), np.zeros(1))[0],
              sim.wheel_offsets(axle_angle, distance), cage, axle_angle, pinion_angle,

@@ -387,6 +387,7 @@ class Simulation:
             raise ConfigError(f"gear mesh {self.mesh_name!r}: {error}") from None
         self.mesh_pair = pair
         self.mesh_error = np.ascontiguousarray(table.error)
+        self.mesh_mean = table.mean  # N/m, the linear part's mesh stiffness
         return np.ascontiguousarray(table.stiffness)
 
     def sampled_mesh_tables(self) -> tuple[np.ndarray, np.ndarray]:
@@ -493,7 +494,7 @@ class Simulation:
         rigid = _rigid_rotation(model)
         regular = 1e-8 * np.abs(self._K_structure).max() * np.outer(rigid, rigid)
         q = np.zeros(model.n_dofs)
-        tangent = [np.eye(2) * 1e9 for _ in range(n_b)] + [float(self.mesh_table.mean())]
+        tangent = [np.eye(2) * 1e9 for _ in range(n_b)] + [self.mesh_mean]
         tangent += [1e9] * len(c.wheel_names)
         for _ in range(60):
             restoring, tangent = self._contact_state(q, P, tangent)
@@ -533,7 +534,7 @@ class Simulation:
                                         c.bearing_params[b], out)  # cage and shaft at 0
             R[2 * b: 2 * b + 2] = -out[:2]
             new[b] = np.array([[out[2], out[3]], [out[4], out[5]]]) + np.eye(2) * 1e3
-        k_mesh = float(self.mesh_table.mean())
+        k_mesh = self.mesh_mean
         R[2 * n_b] = k_mesh * d[2 * n_b]
         new[n_b] = k_mesh
         wout = np.empty(2)
@@ -735,7 +736,7 @@ class Simulation:
         acc = np.empty((n, 2))
         ok = _advance(
             self._wr, self._wi, self._u, self._u_prev, self._kernel_arrays,
-            self._tangents_packed, float(np.mean(self.mesh_table)),
+            self._tangents_packed, self.mesh_mean,
             *self._sampled_mesh, self.mesh.backlash,
             self.contacts.bearing_params, self.contacts.wheel_params,
             self.wheel_offsets(axle_angle, distance), cage, axle_angle, pinion_angle, acc,
