@@ -48,6 +48,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy import fft as sfft
 from scipy.optimize import brentq
+from scipy.signal.windows import tukey
 from scipy.stats import f as fdist
 from scipy.stats import gamma
 
@@ -716,8 +717,20 @@ def angular_rate(fs: float, shaft_hz: float) -> int:
     return max(round(fs / shaft_hz), 2)
 
 
+#: Noise bins either side of an order in :func:`synchronous_orders`, at most. A lightly damped
+#: resonance changes the spectrum within half an order at speed: at 294 km/h a healthy
+#: window's pinion order 17 stood on a hump 11.4 dB over the mean of the 253 bins of half an
+#: order (±65 Hz) either side and 5 dB over the nearest 32 (±16 Hz in a 2 s window).
+NOISE_SPAN_BINS = 32
+
+#: Fraction of a record that :func:`synchronous_orders` tapers when asked to (half at each
+#: end): a split cosine bell (Tukey window; Bingham, Godfrey & Tukey, IEEE Trans. Audio
+#: Electroacoustics 15 (1967)).
+TAPER_FRACTION = 0.05
+
+
 def synchronous_orders(
-    chans: np.ndarray, fs: float, shaft_hz: float, orders: np.ndarray
+    chans: np.ndarray, fs: float, shaft_hz: float, orders: np.ndarray, taper: bool = False
 ) -> tuple[np.ndarray, np.ndarray, int] | None:
     """Energy at given shaft orders in the time-synchronous average, and the noise's share.
 
@@ -725,25 +738,36 @@ def synchronous_orders(
     (:func:`rotor_sim.dsp.order_tracking.angular_resample`) and averaged over whole
     revolutions (TSA; Stewart 1977, McFadden 1987). Over R whole turns the TSA's order o is
     bin o·R of the whole record's DFT, divided by R (Braun 1975): what stays is locked to
-    that shaft. The noise each order is judged against is the mean of the R - 1 bins
-    nearest it, k = o·R + j for j = -⌊(R - 1)/2⌋ .. ⌊R/2⌋ except 0: the fractional orders
-    within half an order that the average removes, divided by R² alike. With Gaussian
-    noise, signal / noise at one order is F(2, 2·(R - 1)). (The variance over turns of
-    each turn's own DFT estimates the same share only for white noise: each turn's
-    rectangular window leaks the strong low-order content of the rail into every order, and
-    at 300 km/h that put the share of a healthy engine 20 dB above what its TSA held.)
-    Non-synchronous lines within half an order count as noise, so the share errs high.
+    that shaft. The noise each order is judged against is the mean of the m bins
+    k = o·R + j nearest it, j ≠ 0 within half an order (-⌊(R - 1)/2⌋ .. ⌊R/2⌋, the
+    fractional orders the average removes) and within ±NOISE_SPAN_BINS. With Gaussian
+    noise, signal / noise at one order is F(2, 2·m). (The variance over turns of each
+    turn's own DFT estimates the same share only for white noise: each turn's rectangular
+    window leaks the strong low-order content of the rail into every order, and at 300 km/h
+    that put the share of a healthy engine 20 dB above what its TSA held.) Non-synchronous
+    lines within the span count as noise, so the share errs high.
+
+    ``taper``: the record's ends are tapered first (TAPER_FRACTION, a split cosine bell).
+    Untapered, the jump between the record's end and its start leaks the rail's band
+    (0-400 Hz, 40-50 dB over the gear's orders at 300 km/h) into orders far above it as
+    1/f²: at 300 km/h it put the share at pinion order 4 (519 Hz) 12 dB over the tapered
+    spectrum's. A line on its order keeps its energy (the taper's mean is divided out) and
+    leaks -32 dB into every other bin, which caps a margin near 32 dB. Bins stay all but
+    uncorrelated (0.001 in power) and a line 1 bin off is still all but rejected, which a
+    Hann window would not do (-8 dB at 1.15 bins: the healthy bearing's 5 x BPFO line,
+    1.15 bins from pinion order 8 in 1 s at 146 km/h, then alarmed the gear).
 
     Args:
         chans: window, (channels, samples).
         fs: sample rate, Hz (or samples per turn).
         shaft_hz: the shaft's speed, Hz.
         orders: whole shaft orders (cycles per turn), shape (k,).
+        taper: taper the record's ends (see above).
 
     Returns:
-        ``(signal, noise, revolutions)``: per channel and order, shape (channels, k), the
-        TSA's energy and the noise's expected share of it (same units), and how many whole
-        turns were averaged; None below MIN_REVOLUTIONS turns or when an order is not
+        ``(signal, noise, noise_bins)``: per channel and order, shape (channels, k), the
+        TSA's energy and the noise's expected share of it (same units), and the m bins
+        behind each share; None below MIN_REVOLUTIONS turns or when an order is not
         between 1 and half of :func:`angular_rate` (callers keep their orders inside).
     """
     resampled, per_rev, _ = angular_resample(chans, fs, shaft_hz,
@@ -752,12 +776,19 @@ def synchronous_orders(
     if (revs < MIN_REVOLUTIONS or orders.size == 0 or orders.min() < 1
             or orders.max() >= per_rev // 2):
         return None
-    power = np.abs(sfft.rfft(resampled[..., : revs * per_rev], axis=-1)) ** 2 / revs**2
-    offsets = np.arange(-((revs - 1) // 2), revs // 2 + 1)
+    whole = resampled[..., : revs * per_rev]
+    gain = 1.0
+    if taper:
+        window = tukey(whole.shape[-1], TAPER_FRACTION, sym=False)
+        whole = whole * window
+        gain = float(window.mean())
+    power = np.abs(sfft.rfft(whole, axis=-1)) ** 2 / (revs * gain) ** 2
+    offsets = np.arange(-min((revs - 1) // 2, NOISE_SPAN_BINS),
+                        min(revs // 2, NOISE_SPAN_BINS) + 1)
     offsets = offsets[offsets != 0]
     signal = power[..., orders * revs]
     noise = power[..., orders[:, None] * revs + offsets].mean(axis=-1)
-    return signal, noise, int(revs)
+    return signal, noise, int(offsets.size)
 
 
 def synchronous_sideband_energy(
@@ -765,24 +796,25 @@ def synchronous_sideband_energy(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int] | None:
     """Energy of a gear's mesh sideband orders in its time-synchronous average, and of noise.
 
-    The TSA of the gear's shaft (:func:`synchronous_orders`) with the mesh harmonics removed
-    and the orders h·z ± n kept, the residual signal of NA4 (Zakrajsek, Townsend & Decker,
-    NASA TM-105950, 1993; Samuel & Pines, JSV 282 (2005) review): a localized tooth fault
+    The tapered TSA of the gear's shaft (:func:`synchronous_orders`; these orders lie far
+    above the rail's band) with the mesh harmonics removed and the orders h·z ± n kept,
+    the residual signal of NA4 (Zakrajsek, Townsend & Decker, NASA TM-105950, 1993; Samuel
+    & Pines, JSV 282 (2005) review): a localized tooth fault
     (crack, pit) disturbs one mesh per turn and spreads energy over the family n = 1..N,
     healthy teeth leave it at the noise.
 
     Returns:
-        ``(signal, noise, orders, revolutions)``: per channel and order, shape (channels,
+        ``(signal, noise, orders, noise_bins)``: per channel and order, shape (channels,
         k), the TSA's energy and the noise's expected share of it (same units), the orders
-        and how many turns were averaged; None when the window holds fewer than
+        and the bins behind each share; None when the window holds fewer than
         MIN_REVOLUTIONS turns or no order fits.
     """
     orders = sideband_orders(teeth, config, angular_rate(fs, shaft_hz))
-    energy = synchronous_orders(chans, fs, shaft_hz, orders)
+    energy = synchronous_orders(chans, fs, shaft_hz, orders, taper=True)
     if energy is None:
         return None
-    signal, noise, revs = energy
-    return signal, noise, orders, revs
+    signal, noise, noise_bins = energy
+    return signal, noise, orders, noise_bins
 
 
 def _ratio_db(signal: np.ndarray, noise: np.ndarray) -> np.ndarray:
@@ -839,10 +871,12 @@ def gear_finding(
 
     The finding reports the statistic, gear and channel that stands furthest over its
     threshold. Healthy engine windows carry some shaft-locked content of their own, which
-    noise statistics alone would call a fault: in 140 healthy windows at 40-320 km/h
-    (``benchmarks/detection.py``, seeds 1000 + i of 40 and of 100 windows) the largest
-    family margin of either gear is 7.8 dB (seed 1040, 153 km/h) and the largest single
-    pinion odd order 10.6 dB (seed 1097, 314 km/h), under the floor and the F quantile.
+    noise statistics alone would call a fault: in 250 healthy 2 s windows at 40-320 km/h
+    (``benchmarks/detection.py``, seeds 1000 + i of 100 and 3000 + i of 150 windows) the
+    largest family margin of either gear is 8.9 dB (seed 3060, 153 km/h) and the largest
+    single pinion odd order 10.8 dB (seed 1003, 48 km/h); in 200 1 s windows (seeds 1000 +
+    i) 10.3 dB (family, seed 1074, 144 km/h: the 5 x BPFO line) and 9.5 dB; all under
+    the floor and the F quantile.
 
     Args:
         chans: window, (channels, samples).
@@ -861,12 +895,12 @@ def gear_finding(
         energy = synchronous_sideband_energy(chans, fs, shaft_hz, teeth, config)
         if energy is None:
             continue
-        signal, noise, orders, revs = energy
+        signal, noise, orders, noise_bins = energy
         windows = 1
         if average is not None:
             (signal, noise), windows = average(f"gear {teeth}", np.stack((signal, noise)),
                                                shaft_hz)
-        noise_dof = (revs - 1) * windows  # complex noise values per order and channel
+        noise_dof = noise_bins * windows  # complex noise values per order and channel
         family = _ratio_db(signal.sum(axis=-1, keepdims=True), noise.sum(axis=-1, keepdims=True))
         tests.append(_SidebandTest(family, orders.size, noise_dof, shaft_hz, None))
         own = (orders * axle_teeth) % teeth != 0
@@ -928,12 +962,17 @@ def polygon_finding(
     rail irregularity and the wheel/rail and axle-box resonances it excites do not (a
     resonance hump's peak in a single spectrum near N x axle speed is not phase-locked to
     the wheel). Each order's ``margin`` is its TSA energy over the noise share at that same
-    order (:func:`synchronous_orders`), F(2, 2·(revs - 1))-distributed for noise, and the
-    threshold is that distribution's quantile at ``false_alarm`` shared over every order and
-    channel looked at (Bonferroni). In 140 healthy engine windows at 40-320 km/h (seeds
+    order (:func:`synchronous_orders`), F(2, 2·m)-distributed for noise (m noise bins), and
+    the threshold is that distribution's quantile at ``false_alarm`` shared over every order
+    and channel looked at (Bonferroni). In 140 healthy engine windows at 40-320 km/h (seeds
     1000 + i of 40 and of 100 windows, ``benchmarks/detection.py``) the largest margin,
     11.1 dB (order 2, 306 km/h), stays 0.4 dB under its threshold; the amplitude spectrum's
-    N x axle lines over their median floor alarmed in 38 of 100.
+    N x axle lines over their median floor alarmed in 38 of 100. The TSA is not tapered as
+    the gear's is (the polygon's low orders lie in the rail's band, whose own level there
+    outweighs its leakage): tapered, no polygon case missed now was found, healthy windows
+    came up to 1 dB closer to their thresholds (a line at order 2.015 on the lateral
+    channel, 172 km/h, seed 3070 of ``--healthy-seed 3000``: 1.7 -> 0.7 dB under) and the
+    taper's -32 dB floor capped the high-order polygon's margins at 18-23 dB over them.
 
     An order on a pinion harmonic (n·z1/z2 a whole number: with 14/63 teeth, orders 9, 18,
     27, ...) is locked to the axle as well and cannot be told from the pinion's own lines
@@ -950,7 +989,7 @@ def polygon_finding(
         turns = chans.shape[-1] / fs * axle_hz
         return _unresolved(POLYGON, float(orders.min() * axle_hz),
                            f"{MIN_REVOLUTIONS} axle turns, has {turns:.1f}")
-    signal, noise, revs = energy
+    signal, noise, noise_bins = energy
     windows = 1
     if average is not None:
         (signal, noise), windows = average("polygon", np.stack((signal, noise)), axle_hz)
@@ -970,7 +1009,7 @@ def polygon_finding(
             )
     ch, i = np.unravel_index(int(np.argmax(margins)), margins.shape)
     value = float(margins[ch, i])
-    threshold = sideband_threshold_db(1, (revs - 1) * windows, config.false_alarm / margins.size)
+    threshold = sideband_threshold_db(1, noise_bins * windows, config.false_alarm / margins.size)
     detected = value >= threshold
     return Finding(
         component=POLYGON,

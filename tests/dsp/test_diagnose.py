@@ -162,9 +162,10 @@ def test_one_strong_pinion_sideband_is_a_gear_fault_one_axle_order_is_not(rng):
     assert verdict(found) == [GEAR]
     assert found[0].method == "synchronous average, order 9"
     assert found[0].margin_db == pytest.approx(19.1, abs=1.5)  # 200 seeds: 19.2 ± 0.8 dB
-    # Bonferroni over 1 channel x (2 families + the pinion's 24 odd orders), R - 1 = 88
+    # Bonferroni over 1 channel x (2 families + the pinion's 24 odd orders); noise from the
+    # nearest 2 x 32 of the R - 1 = 88 bins within half an order
     assert found[0].threshold_db == pytest.approx(
-        max(config.sideband_detect_db, 10 * math.log10(fdist.isf(1e-4 / 26, 2, 2 * 88))))
+        max(config.sideband_detect_db, 10 * math.log10(fdist.isf(1e-4 / 26, 2, 2 * 64))))
     axle = rng.standard_normal(N) + 0.08 * np.sin(2 * np.pi * 60 * axle_hz * T)
     assert verdict(diagnose(axle, FS, axle_hz, config)) == []
 
@@ -192,11 +193,38 @@ def test_synchronous_noise_share_ignores_strong_content_below_the_first_order(rn
     x = (rng.standard_normal((1, N)) + 30.0 * np.sin(2 * np.pi * 0.37 * shaft_hz * T)
          + 0.05 * np.sin(2 * np.pi * 40 * shaft_hz * T))
     orders = np.arange(5, 100)
-    signal, noise, revs = synchronous_orders(x, FS, shaft_hz, orders)
+    signal, noise, noise_bins = synchronous_orders(x, FS, shaft_hz, orders)
     ratio = signal[0] / noise[0]
-    assert revs == 80
+    assert noise_bins == 64  # the nearest 2 x 32 of the R - 1 = 79 within half an order
     assert np.mean(np.delete(ratio, 35)) == pytest.approx(1.0, abs=0.35)  # 94 orders: 3.4 σ
-    assert 10 * math.log10(ratio[35]) == pytest.approx(15.0, abs=4.0)  # F(2, 158) spread
+    assert 10 * math.log10(ratio[35]) == pytest.approx(15.0, abs=4.0)  # F(2, 128) spread
+
+
+def test_tapered_synchronous_orders_keep_the_rail_band_out_of_high_orders(rng):
+    # A record's ends do not meet: its jump leaks strong low-frequency content into every
+    # order as 1/f² (the rail's band, 0-400 Hz, 40-50 dB over the gear's orders at
+    # 300 km/h). Here a 100 Hz band (orders 0-5) 65 dB over the white noise (σ = 1),
+    # whose own spectrum is under the noise from order 20 (8th-order filter). White noise
+    # alone shares P/R = 8 of each order's TSA energy (P = 640 samples per turn, R = 80
+    # turns); a 0.05 sine at order 40 stands a²·P·R/4 = 32 over it, 15 dB. Tapered, the
+    # share stays the white noise's; untapered it stood 1.3-11.8 dB over it in these 4 records.
+    from scipy import signal
+
+    shaft_hz = 20.0
+    orders = np.arange(20, 100)
+    lowpass = signal.butter(8, 100.0, fs=FS, output="sos")
+    excess = {False: [], True: []}
+    for _ in range(4):
+        rail = signal.sosfilt(lowpass, rng.standard_normal(N))
+        x = (rng.standard_normal(N) + 300.0 * rail / rail.std()
+             + 0.05 * np.sin(2 * np.pi * 40 * shaft_hz * T))
+        for taper in (False, True):
+            s, n, _ = synchronous_orders(x[None], FS, shaft_hz, orders, taper=taper)
+            excess[taper].append(10 * math.log10(np.delete(n[0], 20).mean() / 8.0))
+            if taper:
+                assert 10 * math.log10(s[0, 20] / n[0, 20]) == pytest.approx(15.0, abs=3.0)
+    assert np.abs(excess[True]).max() < 0.5  # 64 bins x 79 orders: ±0.06 dB (1σ)
+    assert np.mean(excess[False]) > 3.0
 
 
 def test_wheel_polygon_line(rng):
