@@ -860,14 +860,17 @@ def gear_finding(
     test (Bonferroni) and never below ``sideband_detect_db``:
 
     - the family: its TSA energy summed over the orders, over the noise share, per channel
-      (a fault spreading over many sidebands);
-    - the strongest single order among those that are not whole orders of the axle (on the
-      pinion of 14/63 teeth, the odd orders): a fault whose response sits in a few
-      sidebands (the 0.5 mm crack of the engine: one order 23-27 dB at 60-150 km/h, its
-      family 6-10 dB). Orders the axle shares (the axle gear's, the pinion's even ones)
-      are left to the family: the wheels turn with the axle and a polygon fills single
-      axle orders; so does, with the cage's slip, the healthy bearing's 5 x BPFO line at
-      36.08 axle orders (pinion order 8, up to 15 dB).
+      (a fault spreading over many sidebands), over the orders that are not whole orders
+      of the axle (on the pinion of 14/63 teeth, the odd ones; the axle gear has no
+      others and sums all of its own);
+    - the strongest single order among those same orders: a fault whose response sits in
+      a few sidebands (the 0.5 mm crack of the engine: one order 26-29 dB at 60-150 km/h,
+      17 dB at 300 km/h). The pinion's orders the axle shares (its even ones) are left
+      out: the wheels turn with the axle and a polygon fills single axle orders; so does,
+      with the cage's slip, the healthy bearing's 5 x BPFO line at 36.08 axle orders
+      (pinion order 8, up to 17 dB), which in the family summed over all orders brought
+      1 s healthy windows at 144-148 km/h to 10.3 dB against the 11 dB floor (7.2 dB
+      now). A fault on the pinion fills its odd orders as much as its even ones.
 
     The finding reports the statistic, gear and channel that stands furthest over its
     threshold. Healthy engine windows carry some shaft-locked content of their own, which
@@ -901,9 +904,11 @@ def gear_finding(
             (signal, noise), windows = average(f"gear {teeth}", np.stack((signal, noise)),
                                                shaft_hz)
         noise_dof = noise_bins * windows  # complex noise values per order and channel
-        family = _ratio_db(signal.sum(axis=-1, keepdims=True), noise.sum(axis=-1, keepdims=True))
-        tests.append(_SidebandTest(family, orders.size, noise_dof, shaft_hz, None))
         own = (orders * axle_teeth) % teeth != 0
+        kept = own if own.any() else np.ones_like(own)
+        family = _ratio_db(signal[:, kept].sum(axis=-1, keepdims=True),
+                           noise[:, kept].sum(axis=-1, keepdims=True))
+        tests.append(_SidebandTest(family, int(kept.sum()), noise_dof, shaft_hz, None))
         if own.any():
             tests.append(_SidebandTest(_ratio_db(signal[:, own], noise[:, own]), 1, noise_dof,
                                        shaft_hz, orders[own]))

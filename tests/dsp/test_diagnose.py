@@ -168,6 +168,11 @@ def test_one_strong_pinion_sideband_is_a_gear_fault_one_axle_order_is_not(rng):
         max(config.sideband_detect_db, 10 * math.log10(fdist.isf(1e-4 / 26, 2, 2 * 64))))
     axle = rng.standard_normal(N) + 0.08 * np.sin(2 * np.pi * 60 * axle_hz * T)
     assert verdict(diagnose(axle, FS, axle_hz, config)) == []
+    # Pinion order 8 is axle order 36 (the healthy bearing's 5 x BPFO with the cage's
+    # slip): a 0.3 sine there stands 30.6 dB, and summed into the pinion's whole family
+    # of 46 orders (1140 + 45) / 46, 14.1 dB over the 11 dB floor; it is left out.
+    shared = rng.standard_normal(N) + 0.3 * np.sin(2 * np.pi * 8 * gear.pinion_hz(axle_hz) * T)
+    assert verdict(diagnose(shared, FS, axle_hz, config)) == []
 
 
 def test_order_tracked_gear_finding_reports_its_shaft_speed_in_hz(rng):
