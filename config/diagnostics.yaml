@@ -24,12 +24,12 @@
     # Thresholds, from 1 s windows of the engine (benchmarks/detection.py --window-s 1
     # --healthy 200 --no-faults --detect-db 13, bearings on the vertical channel; measured
     # 2026-12-16): healthy windows at 40-320 km/h reach 12.3 dB on the inner race, 9.4 on
-    # the roller, 11.2 on the cage, 10.4 on the gear and 13.0 on a polygon order (its F-test
+    # the roller, 11.2 on the cage, 9.5 on the gear and 13.0 on a polygon order (its F-test
     # threshold as well); the outer race, on its weakest harmonic, 10.1 dB at 79 km/h,
     # where the mesh rings a housing resonance (README): none of the 200 detected. Of the
     # 1 s windows (hop 0.5 s, 5 s at each of 60/150/300 km/h; benchmarks/live_windows.py)
     # the seed's 1 mm spalls are right in 100 % (outer race), 63 % (inner) and 33 % (roller;
-    # at 1/4 size 93 / 30 / 22 %; the 1/4 outer race spall at 300 km/h in 7 of 9);
+    # at 1/4 size 93 / 33 / 22 %; the 1/4 outer race spall at 300 km/h in 7 of 9);
     # raise_after asks for two in a row.
     detect_db: 13.0            # margin over the noise floor that counts as detected, dB
     error_db: 20.0             # margin that gives ERROR rather than WARN, dB

@@ -43,6 +43,8 @@ RIGHT = (
     # the 0.5 mm crack: one strong pinion sideband, a weak family
     Case("root_crack", 0.25, 60.0),
     Case("root_crack", 0.25, 150.0),
+    # at 300 km/h only with the pinion's TSA tapered (the rail's band leaked into its orders)
+    Case("root_crack", 0.25, 300.0),
 )
 # Healthy windows over the speed range, with 187 km/h where the healthy bearing's
 # varying-compliance line on the longitudinal channel was strongest (benchmarks/detection.py).
