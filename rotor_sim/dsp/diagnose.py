@@ -868,7 +868,7 @@ def gear_finding(
       17 dB at 300 km/h). The pinion's orders the axle shares (its even ones) are left
       out: the wheels turn with the axle and a polygon fills single axle orders; so does,
       with the cage's slip, the healthy bearing's 5 x BPFO line at 36.08 axle orders
-      (pinion order 8, up to 17 dB), which in the family summed over all orders brought
+      (pinion order 8, up to 15 dB), which in the family summed over all orders brought
       1 s healthy windows at 144-148 km/h to 10.3 dB against the 11 dB floor (7.2 dB
       now). A fault on the pinion fills its odd orders as much as its even ones.
 
@@ -876,10 +876,9 @@ def gear_finding(
     threshold. Healthy engine windows carry some shaft-locked content of their own, which
     noise statistics alone would call a fault: in 250 healthy 2 s windows at 40-320 km/h
     (``benchmarks/detection.py``, seeds 1000 + i of 100 and 3000 + i of 150 windows) the
-    largest family margin of either gear is 8.9 dB (seed 3060, 153 km/h) and the largest
+    largest family margin of either gear is 7.5 dB (seed 3008, 55 km/h) and the largest
     single pinion odd order 10.8 dB (seed 1003, 48 km/h); in 200 1 s windows (seeds 1000 +
-    i) 10.3 dB (family, seed 1074, 144 km/h: the 5 x BPFO line) and 9.5 dB; all under
-    the floor and the F quantile.
+    i) 7.2 and 9.5 dB; all under the floor and the F quantile.
 
     Args:
         chans: window, (channels, samples).
