@@ -12,7 +12,7 @@ import numpy as np
 from tqdm import tqdm
 
 from rotor_sim.commands.common import add_config_argument, check_output, fail
-from rotor_sim.model.channels import CHANNELS, LOAD_CHANNEL
+from rotor_sim.model.channels import ACCEL_CHANNELS, LOAD_CHANNEL
 from rotor_sim.model.config import ConfigError, load_transmission
 from rotor_sim.model.scenario import load_scenario
 from rotor_sim.model.simulation import Simulation, SimulationError
@@ -91,7 +91,7 @@ def write_npz(path: Path, sim: Simulation, blocks: list) -> None:
         np.savez_compressed(
             out,
             fs_hz=sim.fs_out,
-            channels=np.array(CHANNELS[:3]),
+            channels=np.array(ACCEL_CHANNELS),
             load_channel=LOAD_CHANNEL,
             accel=np.concatenate([b.accel for b in blocks]).astype(np.float32),
             tacho=np.concatenate([b.tacho for b in blocks]).astype(np.float32),

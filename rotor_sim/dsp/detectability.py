@@ -30,12 +30,13 @@ from rotor_sim.dsp.signals import as_channels
 SMOOTHING_BINS = 21
 
 
-def matched_filter_deflection(
+def deflection_spectrum(
     response: np.ndarray,
     backgrounds: np.ndarray | Sequence[np.ndarray],
     smoothing_bins: int = SMOOTHING_BINS,
 ) -> np.ndarray:
-    """Deflection d² of the matched filter for ``response`` in a background like ``backgrounds``.
+    """Each rfft bin's share of the matched filter's deflection d² (see
+    :func:`matched_filter_deflection`): where in frequency a response is detectable.
 
     The background's spectrum is the running median over ``smoothing_bins`` of the records'
     mean Hann-windowed periodogram (divided by the median of a mean of K exponentials, ln 2
@@ -53,8 +54,8 @@ def matched_filter_deflection(
         smoothing_bins: width of the running median, bins (odd, ≥ 3).
 
     Returns:
-        d² per channel, shape (channels,), dimensionless (inf where the background is zero
-        and the response is not).
+        d² per channel and rfft bin of the response's length, shape (channels, bins),
+        dimensionless (inf where the background is zero and the response is not).
 
     Raises:
         SignalError: for unlike shapes, no background or a bad ``smoothing_bins``.
@@ -81,7 +82,17 @@ def matched_filter_deflection(
         weight[-1] = 1.0
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(signal > 0.0, signal / noise, 0.0)
-    return (weight * ratio).sum(axis=-1)
+    return weight * ratio
+
+
+def matched_filter_deflection(
+    response: np.ndarray,
+    backgrounds: np.ndarray | Sequence[np.ndarray],
+    smoothing_bins: int = SMOOTHING_BINS,
+) -> np.ndarray:
+    """Deflection d² of the matched filter for ``response`` in a background like
+    ``backgrounds``: :func:`deflection_spectrum` summed over frequency, shape (channels,)."""
+    return deflection_spectrum(response, backgrounds, smoothing_bins).sum(axis=-1)
 
 
 def required_deflection(false_alarm: float = 1e-3, detection: float = 0.5) -> float:

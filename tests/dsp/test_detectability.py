@@ -5,7 +5,11 @@ import numpy as np
 import pytest
 from scipy.signal import lfilter
 
-from rotor_sim.dsp.detectability import matched_filter_deflection, required_deflection
+from rotor_sim.dsp.detectability import (
+    deflection_spectrum,
+    matched_filter_deflection,
+    required_deflection,
+)
 from rotor_sim.dsp.errors import SignalError
 
 N = 2**15
@@ -26,6 +30,18 @@ def test_sine_in_white_noise_gives_its_energy_over_the_noise_variance():
     expected = N * amplitude**2 / (2 * sigma**2)  # 10.24
     mean = _mean_deflection(response, lambda: sigma * rng.standard_normal(N), 10)
     assert mean == pytest.approx(expected, rel=0.06)
+
+
+def test_a_sines_deflection_sits_at_its_frequency():
+    # Hann-windowed, a sine's energy lies within ±2 bins of its frequency (the window's
+    # main lobe) and nowhere else; the spectrum sums to the deflection.
+    rng = np.random.default_rng(4)
+    response = 0.05 * np.sin(2 * np.pi * 0.0371 * np.arange(N))
+    backgrounds = [2.0 * rng.standard_normal(N) for _ in range(8)]
+    spectrum = deflection_spectrum(response, backgrounds)[0]
+    line = round(0.0371 * N)
+    assert spectrum[line - 2: line + 3].sum() / spectrum.sum() > 0.999
+    assert spectrum.sum() == pytest.approx(matched_filter_deflection(response, backgrounds)[0])
 
 
 def test_impact_train_in_coloured_noise_matches_the_exact_quadratic_form():
