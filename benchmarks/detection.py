@@ -35,7 +35,8 @@ import numpy as np
 
 from rotor_sim.commands.simulate import make_simulation
 from rotor_sim.dsp.detectability import matched_filter_deflection, required_deflection
-from rotor_sim.dsp.diagnose import (
+from rotor_sim.dsp.diagnose import analyse_tracked
+from rotor_sim.dsp.findings import (
     GEAR,
     INNER,
     OUTER,
@@ -44,7 +45,6 @@ from rotor_sim.dsp.diagnose import (
     DiagnosisConfig,
     Finding,
     GearMesh,
-    analyse_tracked,
     verdict,
 )
 from rotor_sim.model.channels import CHANNELS, LOAD_CHANNEL

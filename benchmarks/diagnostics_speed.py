@@ -12,7 +12,8 @@ import time
 
 import numpy as np
 
-from rotor_sim.dsp.diagnose import Diagnoser, DiagnosisConfig, GearMesh
+from rotor_sim.dsp.diagnose import Diagnoser
+from rotor_sim.dsp.findings import DiagnosisConfig, GearMesh
 from rotor_sim.dsp.indicators import indicators
 from rotor_sim.model.kinematics import BearingGeometry, bearing_frequencies
 

@@ -16,7 +16,8 @@ import argparse
 
 import detection
 
-from rotor_sim.dsp.diagnose import analyse_tracked, verdict
+from rotor_sim.dsp.diagnose import analyse_tracked
+from rotor_sim.dsp.findings import verdict
 
 BEARING_FAULTS = ("outer_race", "inner_race", "rolling_element")
 

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from rotor_sim.dsp.diagnose import GearMesh
 from rotor_sim.dsp.errors import RecordingError, SignalError
+from rotor_sim.dsp.findings import GearMesh
 from rotor_sim.dsp.io import Recording, bearing_from, channel_index, checked_signal
 from rotor_sim.model.kinematics import BearingGeometry
 

@@ -12,7 +12,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:  # the DSP is imported when a command runs, not at start-up
-    from rotor_sim.dsp.diagnose import Analysis, DiagnosisConfig, Finding, GearMesh
+    from rotor_sim.dsp.diagnose import Analysis
+    from rotor_sim.dsp.findings import DiagnosisConfig, Finding, GearMesh
     from rotor_sim.model.kinematics import BearingGeometry
 
 HELP = "Diagnose gear, bearing and wheel faults in a recording (bag, .npz, .npy, .csv, .wav)."
@@ -96,7 +97,7 @@ def parse_bearing(text: str) -> BearingGeometry:
 
 def parse_gear(text: str) -> GearMesh:
     """``teeth=Z1,Z2`` → GearMesh (Z1 on the pinion, Z2 on the axle gear)."""
-    from rotor_sim.dsp.diagnose import GearMesh
+    from rotor_sim.dsp.findings import GearMesh
 
     key, sep, value = text.partition("=")
     teeth = value.split(",")
@@ -154,7 +155,7 @@ def plot(analysis: Analysis, config: DiagnosisConfig, out_path: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from rotor_sim.dsp.diagnose import BEARING_COMPONENTS
+    from rotor_sim.dsp.findings import BEARING_COMPONENTS
 
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(10, 7), constrained_layout=True)
     findings = {f.component: f for f in analysis.findings}
@@ -205,8 +206,9 @@ def plot(analysis: Analysis, config: DiagnosisConfig, out_path: str) -> None:
 def run(args: argparse.Namespace) -> int:
     """Analyse ``args.path``; 0 on success, 1 for an unreadable recording, 2 for bad options."""
     from rotor_sim.commands.common import IMAGE_SUFFIXES, check_output
-    from rotor_sim.dsp.diagnose import DiagnosisConfig, analyse_tracked, verdict
+    from rotor_sim.dsp.diagnose import analyse_tracked
     from rotor_sim.dsp.errors import SignalError
+    from rotor_sim.dsp.findings import DiagnosisConfig, verdict
     from rotor_sim.dsp.io import load_recording
 
     def fail(code: int, message: str) -> int:

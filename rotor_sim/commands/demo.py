@@ -350,7 +350,8 @@ def write_plots(bag: Path, truth: dict, campbell_steps: int) -> list[Path]:
     from rotor_sim.bag.recording import load_bag
     from rotor_sim.commands.analyze import plot as plot_spectra
     from rotor_sim.commands.campbell import plot_campbell
-    from rotor_sim.dsp.diagnose import DiagnosisConfig, analyse_tracked
+    from rotor_sim.dsp.diagnose import analyse_tracked
+    from rotor_sim.dsp.findings import DiagnosisConfig
     from rotor_sim.model.assembly import assemble
     from rotor_sim.model.config import load_transmission
     from rotor_sim.model.modal import campbell, critical_speeds

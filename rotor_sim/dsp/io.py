@@ -31,8 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
-from rotor_sim.dsp.diagnose import GearMesh
 from rotor_sim.dsp.errors import RecordingError, SignalError
+from rotor_sim.dsp.findings import GearMesh
 from rotor_sim.dsp.signals import as_channels
 from rotor_sim.model.kinematics import BearingGeometry, GeometryError
 

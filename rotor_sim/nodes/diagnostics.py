@@ -36,8 +36,9 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState, PointCloud2, TimeReference
 from std_msgs.msg import Float32MultiArray, MultiArrayDimension
 
-from rotor_sim.dsp.diagnose import Diagnoser, DiagnosisConfig, Finding, GearMesh, LevelTracker
+from rotor_sim.dsp.diagnose import Diagnoser, LevelTracker
 from rotor_sim.dsp.errors import SignalError
+from rotor_sim.dsp.findings import DiagnosisConfig, Finding, GearMesh
 from rotor_sim.dsp.indicators import indicators
 from rotor_sim.model.config import ConfigError
 from rotor_sim.model.faults import check_range

@@ -15,20 +15,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rotor_sim.dsp.diagnose import (
+from rotor_sim.dsp.bearing_findings import envelope_bank, envelope_fmax
+from rotor_sim.dsp.diagnose import diagnose, segment_length
+from rotor_sim.dsp.findings import (
     INNER,
     OUTER,
     ROLLING,
     DiagnosisConfig,
     characteristic_frequencies,
-    comb_evidence,
-    diagnose,
-    envelope_bank,
-    envelope_fmax,
-    segment_length,
     verdict,
 )
 from rotor_sim.dsp.io import load_recording
+from rotor_sim.dsp.line_evidence import comb_evidence
 from rotor_sim.dsp.signals import as_channels, segments
 
 EXPECTED = {"normal": None, "inner": INNER, "outer": OUTER, "ball": ROLLING}

@@ -1,0 +1,113 @@
+"""Evidence of spectral lines: a line's margin in dB over the median of its neighbouring
+bins, and a comb's over its harmonics (bearing frequencies in envelope spectra; mesh
+sidebands in the spectrum).
+"""
+
+import numpy as np
+
+#: A line closer to 0 Hz than this many bins cannot be told from the spectrum's low end: its
+#: component is reported unresolved (a longer window or ``segment_s`` resolves it).
+MIN_LINE_BINS = 10
+
+
+def _floor_offsets(centre_bin: float, exclude: int, min_half: int = 8) -> np.ndarray:
+    """Bin offsets of the neighbours that make the noise floor around a line.
+
+    ±10 % of the line's frequency (at least ``min_half`` bins) on each side, leaving out the
+    ``exclude`` bins next to it where the line itself (and its leakage) lies.
+    """
+    half = max(int(0.1 * centre_bin), min_half, exclude + 4)
+    offsets = np.arange(exclude + 1, half + 1)
+    return np.concatenate((-offsets[::-1], offsets))
+
+
+def line_margins(
+    power: np.ndarray, centre_bins: np.ndarray, half_width: int, exclude: int | None = None,
+    require_peak: bool = True,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Strongest line near given centres and its margin over the local median floor.
+
+    A line must be a local maximum inside the search window: the flank of a stronger line
+    just outside it (a shaft sideband 4 Hz away, say) is not a line at the frequency sought.
+    With ``require_peak`` False the window's largest bin counts, a flank included.
+
+    Args:
+        power: spectra, shape (..., bins) (power units).
+        centre_bins: k centres per spectrum, shape broadcastable to (..., k).
+        half_width: search ±half_width bins around each centre.
+        exclude: bins either side of the centre kept out of the floor (default half_width + 2).
+        require_peak: the line must be a local maximum (False: the window's largest bin).
+
+    Returns:
+        ``(peak_bin, margin_db)``, shape (..., k); margin is 10·log10(peak/floor), -inf where
+        there is no local maximum (with ``require_peak``), no power, or the window or its
+        floor runs off the spectrum.
+    """
+    lead, n_bins = power.shape[:-1], power.shape[-1]
+    centres = np.asarray(centre_bins)
+    k = centres.shape[-1] if centres.ndim else 1
+    centre = np.broadcast_to(np.rint(centres).astype(np.intp), (*lead, k)).reshape(-1, k)
+    flat = power.reshape(-1, n_bins)
+    rows = np.arange(flat.shape[0])[:, None, None]
+    exclude = half_width + 2 if exclude is None else exclude
+    search = centre[..., None] + np.arange(-half_width - 1, half_width + 2)
+    inside = (search.min(axis=-1) >= 0) & (search.max(axis=-1) < n_bins)
+    floor = np.empty(centre.shape)
+    for j in range(k):
+        # Each centre's floor spans ±10 % of its own frequency: a 15 Hz line looked at
+        # beside a 350 Hz one keeps a floor that fits on the spectrum.
+        floor_idx = centre[:, j, None] + _floor_offsets(float(centre[:, j].max()), exclude)
+        inside[:, j] &= (floor_idx.min(axis=-1) >= 1) & (floor_idx.max(axis=-1) < n_bins)
+        floor[:, j] = np.median(flat[rows[:, 0], np.clip(floor_idx, 0, n_bins - 1)], axis=-1)
+    values = flat[rows, np.clip(search, 0, n_bins - 1)]
+    core = values[..., 1:-1]
+    peaks = (core >= values[..., :-2]) & (core >= values[..., 2:])
+    candidates = np.where(peaks | (not require_peak), core, -1.0)
+    best = np.argmax(candidates, axis=-1)
+    peak = np.take_along_axis(candidates, best[..., None], axis=-1)[..., 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        margin = 10.0 * np.log10(peak / floor)
+    margin = np.where(inside & (peak > 0) & np.isfinite(margin), margin, -np.inf)
+    shape = (*lead, k)
+    return (centre + best - half_width).reshape(shape), margin.reshape(shape)
+
+
+def comb_evidence(
+    power: np.ndarray, df: float, fault_hz: float, slip: float, harmonics: int,
+    every_harmonic: bool = False,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Evidence of a line and its harmonics in envelope spectra.
+
+    Args:
+        power: spectra, (..., bins), bins spaced ``df`` Hz from 0.
+        df: bin spacing, Hz.
+        fault_hz: expected fault frequency, Hz.
+        slip: fractional search tolerance for the fundamental.
+        harmonics: how many harmonics (1 = the fundamental alone).
+        every_harmonic: the comb's margin is its weakest harmonic's, not the median's: for an
+            outer race defect (see :func:`~rotor_sim.dsp.bearing_findings.bearing_findings`).
+            Each harmonic h is then the
+            largest bin within ±⌈h/2⌉ of h times the line found (rounding the fundamental to
+            its bin puts it up to h/2 bins off), a flank of a line smeared past the window
+            included; a noise valley counts as such, not as no evidence.
+
+    Returns:
+        ``(line_hz, margin_db, harmonic_db)``: the line found, shape (...); the median (or
+        least) of the harmonics' margins (each clipped at 0 dB); and each harmonic's
+        margin, (..., harmonics), -inf where no peak lies in its window (the fundamental's
+        always a local maximum; harmonics h ≥ 2 with ``every_harmonic`` the window's
+        largest bin).
+    """
+    k_expected = fault_hz / df
+    half = max(int(np.ceil(slip * k_expected)), 1)
+    k1, m1 = line_margins(power, np.array([k_expected]), half)
+    per_harmonic = [m1]
+    for h in range(2, harmonics + 1):
+        # The slip is in f_d itself: harmonic h sits at h times the line found, ± h/2 bins.
+        half_h = -(-h // 2) if every_harmonic else max(h // 2, 1)
+        per_harmonic.append(
+            line_margins(power, h * k1, half_h, require_peak=not every_harmonic)[1])
+    per_h = np.concatenate(per_harmonic, axis=-1)
+    clipped = np.clip(per_h, 0.0, None)
+    margin = clipped.min(axis=-1) if every_harmonic else np.median(clipped, axis=-1)
+    return k1[..., 0] * df, margin, per_h

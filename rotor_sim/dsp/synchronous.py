@@ -1,0 +1,370 @@
+"""Gear and wheel polygon verdicts on the time-synchronous average of their shaft.
+
+Gear: the time-synchronous average (TSA) of each gear's shaft, from the window resampled at
+equal shaft angles; a localized tooth fault (a root crack, a pit) disturbs one mesh per turn
+and spreads energy over the whole sideband family h·f_m ± n·f_shaft, n = 1..sideband_orders,
+which the TSA keeps and the non-synchronous noise it is judged against does not (Stewart 1977;
+McFadden 1987; the NA4 residual of Zakrajsek et al. 1993; Samuel & Pines, JSV 282 (2005)).
+Steady mesh tones are healthy.
+Wheel polygon: the N x axle orders of the axle's time-synchronous average, judged against
+the non-synchronous part at the same order (random rail irregularity and the resonances it
+excites average out; a polygon, a shape of the wheel, does not).
+"""
+
+import math
+from collections.abc import Callable
+from typing import NamedTuple
+
+import numpy as np
+from scipy import fft as sfft
+from scipy.signal.windows import tukey
+from scipy.stats import f as fdist
+
+from rotor_sim.dsp.findings import (
+    GEAR,
+    POLYGON,
+    DiagnosisConfig,
+    Finding,
+    level_for,
+    too_short,
+    unresolved,
+)
+from rotor_sim.dsp.line_evidence import line_margins
+from rotor_sim.dsp.order_tracking import angular_resample
+
+#: Fewest whole revolutions of a gear's shaft for its synchronous average to mean anything.
+MIN_REVOLUTIONS = 4
+
+
+def sideband_orders(teeth: int, config: DiagnosisConfig, samples_per_rev: int) -> np.ndarray:
+    """Shaft orders h·z ± n (h = 1..harmonics, n = 1..sideband_orders) below Nyquist.
+
+    Orders on a mesh harmonic (n a multiple of z) are left out: they are the healthy mesh.
+    """
+    orders = {
+        h * teeth + sign * n
+        for h in range(1, config.harmonics + 1)
+        for n in range(1, config.sideband_orders + 1)
+        for sign in (-1, 1)
+    }
+    kept = [o for o in sorted(orders) if 0 < o < samples_per_rev // 2 and o % teeth]
+    return np.array(kept, dtype=np.intp)
+
+
+def angular_rate(fs: float, shaft_hz: float) -> int:
+    """Samples per shaft turn of the synchronous average: the mean rate kept (orders below
+    half of it can be judged)."""
+    return max(round(fs / shaft_hz), 2)
+
+
+#: Noise bins either side of an order in :func:`synchronous_orders`, at most. A lightly damped
+#: resonance changes the spectrum within half an order at speed: at 294 km/h a healthy
+#: window's pinion order 17 stood on a hump 11.4 dB over the mean of the 253 bins of half an
+#: order (±65 Hz) either side and 5 dB over the nearest 32 (±16 Hz in a 2 s window).
+NOISE_SPAN_BINS = 32
+
+#: Fraction of a record that :func:`synchronous_orders` tapers when asked to (half at each
+#: end): a split cosine bell (Tukey window; Bingham, Godfrey & Tukey, IEEE Trans. Audio
+#: Electroacoustics 15 (1967)).
+TAPER_FRACTION = 0.05
+
+
+def synchronous_orders(
+    chans: np.ndarray, fs: float, shaft_hz: float, orders: np.ndarray, taper: bool = False
+) -> tuple[np.ndarray, np.ndarray, int] | None:
+    """Energy at given shaft orders in the time-synchronous average, and the noise's share.
+
+    The window is resampled at equal angles of the shaft
+    (:func:`rotor_sim.dsp.order_tracking.angular_resample`) and averaged over whole
+    revolutions (TSA; Stewart 1977, McFadden 1987). Over R whole turns the TSA's order o is
+    bin o·R of the whole record's DFT, divided by R (Braun 1975): what stays is locked to
+    that shaft. The noise each order is judged against is the mean of the m bins
+    k = o·R + j nearest it, j ≠ 0 within half an order (-⌊(R - 1)/2⌋ .. ⌊R/2⌋, the
+    fractional orders the average removes) and within ±NOISE_SPAN_BINS. With Gaussian
+    noise, signal / noise at one order is F(2, 2·m). (The variance over turns of each
+    turn's own DFT estimates the same share only for white noise: each turn's rectangular
+    window leaks the strong low-order content of the rail into every order, and at 300 km/h
+    that put the share of a healthy engine 20 dB above what its TSA held.) Non-synchronous
+    lines within the span count as noise, so the share errs high.
+
+    ``taper``: the record's ends are tapered first (TAPER_FRACTION, a split cosine bell).
+    Untapered, the jump between the record's end and its start leaks the rail's band
+    (0-400 Hz, 40-50 dB over the gear's orders at 300 km/h) into orders far above it as
+    1/f²: at 300 km/h it put the share at pinion order 4 (519 Hz) 12 dB over the tapered
+    spectrum's. A line on its order keeps its energy (the taper's mean is divided out) and
+    leaks -32 dB into every other bin, which caps a margin near 32 dB. Bins stay all but
+    uncorrelated (0.001 in power) and a line 1 bin off is still all but rejected, which a
+    Hann window would not do (-8 dB at 1.15 bins: the healthy bearing's 5 x BPFO line,
+    1.15 bins from pinion order 8 in 1 s at 146 km/h, then alarmed the gear).
+
+    Args:
+        chans: window, (channels, samples).
+        fs: sample rate, Hz (or samples per turn).
+        shaft_hz: the shaft's speed, Hz.
+        orders: whole shaft orders (cycles per turn), shape (k,).
+        taper: taper the record's ends (see above).
+
+    Returns:
+        ``(signal, noise, noise_bins)``: per channel and order, shape (channels, k), the
+        TSA's energy and the noise's expected share of it (same units), and the m bins
+        behind each share; None below MIN_REVOLUTIONS turns or when an order is not
+        between 1 and half of :func:`angular_rate` (callers keep their orders inside).
+    """
+    resampled, per_rev, _ = angular_resample(chans, fs, shaft_hz,
+                                             samples_per_rev=angular_rate(fs, shaft_hz))
+    revs = resampled.shape[-1] // per_rev
+    if (revs < MIN_REVOLUTIONS or orders.size == 0 or orders.min() < 1
+            or orders.max() >= per_rev // 2):
+        return None
+    whole = resampled[..., : revs * per_rev]
+    gain = 1.0
+    if taper:
+        window = tukey(whole.shape[-1], TAPER_FRACTION, sym=False)
+        whole = whole * window
+        gain = float(window.mean())
+    power = np.abs(sfft.rfft(whole, axis=-1)) ** 2 / (revs * gain) ** 2
+    offsets = np.arange(-min((revs - 1) // 2, NOISE_SPAN_BINS),
+                        min(revs // 2, NOISE_SPAN_BINS) + 1)
+    offsets = offsets[offsets != 0]
+    signal = power[..., orders * revs]
+    noise = power[..., orders[:, None] * revs + offsets].mean(axis=-1)
+    return signal, noise, int(offsets.size)
+
+
+def synchronous_sideband_energy(
+    chans: np.ndarray, fs: float, shaft_hz: float, teeth: int, config: DiagnosisConfig
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int] | None:
+    """Energy of a gear's mesh sideband orders in its time-synchronous average, and of noise.
+
+    The tapered TSA of the gear's shaft (:func:`synchronous_orders`; these orders lie far
+    above the rail's band) with the mesh harmonics removed and the orders h·z ± n kept,
+    the residual signal of NA4 (Zakrajsek, Townsend & Decker, NASA TM-105950, 1993; Samuel
+    & Pines, JSV 282 (2005) review): a localized tooth fault
+    (crack, pit) disturbs one mesh per turn and spreads energy over the family n = 1..N,
+    healthy teeth leave it at the noise.
+
+    Returns:
+        ``(signal, noise, orders, noise_bins)``: per channel and order, shape (channels,
+        k), the TSA's energy and the noise's expected share of it (same units), the orders
+        and the bins behind each share; None when the window holds fewer than
+        MIN_REVOLUTIONS turns or no order fits.
+    """
+    orders = sideband_orders(teeth, config, angular_rate(fs, shaft_hz))
+    energy = synchronous_orders(chans, fs, shaft_hz, orders, taper=True)
+    if energy is None:
+        return None
+    signal, noise, noise_bins = energy
+    return signal, noise, orders, noise_bins
+
+
+def _ratio_db(signal: np.ndarray, noise: np.ndarray) -> np.ndarray:
+    """10·log10(signal / noise), -inf where a channel has neither (0/0: no signal)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = 10.0 * np.log10(signal / noise)
+    return np.where(np.isnan(ratio), -np.inf, ratio)
+
+
+def sideband_threshold_db(orders: int, noise_dof: int, false_alarm: float) -> float:
+    """Margin of the TSA sideband energy over its noise share that noise alone reaches.
+
+    With Gaussian noise each order of the TSA is a complex normal, so the family's energy
+    over the noise estimate is F-distributed with (2·orders, 2·noise_dof) degrees of freedom.
+    """
+    return 10.0 * math.log10(fdist.isf(false_alarm, 2 * orders, 2 * noise_dof))
+
+
+class _SidebandTest(NamedTuple):
+    """One statistic of :func:`gear_finding` on one gear's sideband orders."""
+
+    margins: np.ndarray  # dB, (channels, columns)
+    summed: int  # orders summed into each margin
+    noise_dof: int  # complex noise values per order behind each share
+    shaft_hz: float
+    orders: np.ndarray | None  # the order of each column; None: one column, the family
+
+
+def gear_finding(
+    chans: np.ndarray,
+    fs: float,
+    spectrum_power: np.ndarray,
+    df: float,
+    mesh_hz: float,
+    shafts: tuple[tuple[float, int], ...],
+    config: DiagnosisConfig,
+    average: Callable[[str, np.ndarray, float], tuple[np.ndarray, int]] | None = None,
+) -> Finding:
+    """Gear verdict: the mesh sideband orders in the time-synchronous average of each gear.
+
+    Two statistics on each gear's sideband orders (see :func:`synchronous_sideband_energy`),
+    each judged against the F-distribution's ``false_alarm`` quantile shared out over every
+    test (Bonferroni) and never below ``sideband_detect_db``:
+
+    - the family: its TSA energy summed over the orders, over the noise share, per channel
+      (a fault spreading over many sidebands), over the orders that are not whole orders
+      of the axle (on the pinion of 14/63 teeth, the odd ones; the axle gear has no
+      others and sums all of its own);
+    - the strongest single order among those same orders: a fault whose response sits in
+      a few sidebands (the 0.5 mm crack of the engine: one order 26-29 dB at 60-150 km/h,
+      17 dB at 300 km/h). The pinion's orders the axle shares (its even ones) are left
+      out: the wheels turn with the axle and a polygon fills single axle orders; so does,
+      with the cage's slip, the healthy bearing's 5 x BPFO line at 36.08 axle orders
+      (pinion order 8, up to 15 dB), which in the family summed over all orders brought
+      1 s healthy windows at 144-148 km/h to 10.3 dB against the 11 dB floor (7.2 dB
+      now). A fault on the pinion fills its odd orders as much as its even ones.
+
+    The finding reports the statistic, gear and channel that stands furthest over its
+    threshold. Healthy engine windows carry some shaft-locked content of their own, which
+    noise statistics alone would call a fault: in 250 healthy 2 s windows at 40-320 km/h
+    (``benchmarks/detection.py``, seeds 1000 + i of 100 and 3000 + i of 150 windows) the
+    largest family margin of either gear is 7.5 dB (seed 3008, 55 km/h) and the largest
+    single pinion odd order 10.8 dB (seed 1003, 48 km/h); in 200 1 s windows (seeds 1000 +
+    i) 7.2 and 9.5 dB; all under the floor and the F quantile.
+
+    Args:
+        chans: window, (channels, samples).
+        fs: sample rate, Hz (or samples per axle turn after order tracking).
+        spectrum_power: power spectra (channels, bins), ``df`` Hz apart; the sidebands
+            h·f_m ± k·f_shaft of the gear found are reported from them.
+        df: bin spacing, Hz.
+        mesh_hz: mesh frequency, Hz.
+        shafts: (speed in Hz, teeth) of each gear's shaft: the pinion's, the axle's.
+        config: thresholds, harmonics and sideband orders (``config.gear`` set).
+        average: as for :func:`~rotor_sim.dsp.diagnose.analyse` (``"gear"``: the energies, so
+            the noise steadies).
+    """
+    axle_teeth = config.gear.gear_teeth
+    tests: list[_SidebandTest] = []
+    for shaft_hz, teeth in shafts:
+        energy = synchronous_sideband_energy(chans, fs, shaft_hz, teeth, config)
+        if energy is None:
+            continue
+        signal, noise, orders, noise_bins = energy
+        windows = 1
+        if average is not None:
+            (signal, noise), windows = average(f"gear {teeth}", np.stack((signal, noise)),
+                                               shaft_hz)
+        noise_dof = noise_bins * windows  # complex noise values per order and channel
+        own = (orders * axle_teeth) % teeth != 0
+        kept = own if own.any() else np.ones_like(own)
+        family = _ratio_db(signal[:, kept].sum(axis=-1, keepdims=True),
+                           noise[:, kept].sum(axis=-1, keepdims=True))
+        tests.append(_SidebandTest(family, int(kept.sum()), noise_dof, shaft_hz, None))
+        if own.any():
+            tests.append(_SidebandTest(_ratio_db(signal[:, own], noise[:, own]), 1, noise_dof,
+                                       shaft_hz, orders[own]))
+    if not tests:
+        return too_short(GEAR, mesh_hz, df)
+    looked = sum(t.margins.size for t in tests)
+    best: tuple[float, float, int, _SidebandTest, int] | None = None
+    for test in tests:
+        threshold = max(config.sideband_detect_db, sideband_threshold_db(
+            test.summed, test.summed * test.noise_dof, config.false_alarm / looked))
+        ch, col = np.unravel_index(int(np.argmax(test.margins)), test.margins.shape)
+        value = float(test.margins[ch, col])
+        if best is None or value - threshold > best[0] - best[1]:
+            best = (value, threshold, int(ch), test, int(col))
+    value, threshold, ch, test, col = best
+    shaft_found, per_channel = test.shaft_hz, test.margins[:, col]
+    method = "synchronous average" if test.orders is None else \
+        f"synchronous average, order {test.orders[col]}"
+    centres = np.array(
+        [
+            h * mesh_hz + sign * k * shaft_found
+            for h in range(1, config.harmonics + 1)
+            for k in range(1, config.sideband_orders + 1)
+            for sign in (-1, 1)
+        ]
+    )
+    sidebands = line_margins(spectrum_power[ch], centres / df, 1, exclude=2)[1]
+    detected = value >= threshold
+    return Finding(
+        component=GEAR,
+        detected=detected,
+        frequency_hz=mesh_hz,
+        expected_hz=mesh_hz,
+        margin_db=value,
+        level=level_for(value, detected, config),
+        threshold_db=threshold,
+        harmonics_db=tuple(float(m) for m in per_channel),
+        sidebands_db=tuple(float(m) for m in sidebands),
+        method=method,
+        channel=ch,
+        sideband_hz=shaft_found,
+    )
+
+
+def polygon_finding(
+    chans: np.ndarray,
+    fs: float,
+    axle_hz: float,
+    config: DiagnosisConfig,
+    average: Callable[[str, np.ndarray, float], tuple[np.ndarray, int]] | None = None,
+) -> Finding:
+    """Wheel polygon verdict: the N x axle lines that are locked to the axle's angle.
+
+    A polygon is a shape of the wheel, so the force it makes repeats exactly every wheel
+    (axle) turn: its orders survive the axle's time-synchronous average, which the random
+    rail irregularity and the wheel/rail and axle-box resonances it excites do not (a
+    resonance hump's peak in a single spectrum near N x axle speed is not phase-locked to
+    the wheel). Each order's ``margin`` is its TSA energy over the noise share at that same
+    order (:func:`synchronous_orders`), F(2, 2·m)-distributed for noise (m noise bins), and
+    the threshold is that distribution's quantile at ``false_alarm`` shared over every order
+    and channel looked at (Bonferroni). In 140 healthy engine windows at 40-320 km/h (seeds
+    1000 + i of 40 and of 100 windows, ``benchmarks/detection.py``) the largest margin,
+    11.1 dB (order 2, 306 km/h), stays 0.4 dB under its threshold; the amplitude spectrum's
+    N x axle lines over their median floor alarmed in 38 of 100. The TSA is not tapered as
+    the gear's is (the polygon's low orders lie in the rail's band, whose own level there
+    outweighs its leakage): tapered, no polygon case missed now was found, healthy windows
+    came up to 1 dB closer to their thresholds (a line at order 2.015 on the lateral
+    channel, 172 km/h, seed 3070 of ``--healthy-seed 3000``: 1.7 -> 0.7 dB under) and the
+    taper's -32 dB floor capped the high-order polygon's margins at 18-23 dB over them.
+
+    An order on a pinion harmonic (n·z1/z2 a whole number: with 14/63 teeth, orders 9, 18,
+    27, ...) is locked to the axle as well and cannot be told from the pinion's own lines
+    (unbalance, mesh modulation): it is shown but not judged (-inf).
+    """
+    wanted = np.array(sorted(set(config.polygon_orders)), dtype=np.intp)
+    nyquist = angular_rate(fs, axle_hz) // 2
+    orders = wanted[wanted < nyquist]
+    if orders.size == 0:
+        return unresolved(POLYGON, float(wanted.min() * axle_hz),
+                           f"orders below {nyquist} at this rate and speed")
+    energy = synchronous_orders(chans, fs, axle_hz, orders)
+    if energy is None:
+        turns = chans.shape[-1] / fs * axle_hz
+        return unresolved(POLYGON, float(orders.min() * axle_hz),
+                           f"{MIN_REVOLUTIONS} axle turns, has {turns:.1f}")
+    signal, noise, noise_bins = energy
+    windows = 1
+    if average is not None:
+        (signal, noise), windows = average("polygon", np.stack((signal, noise)), axle_hz)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        margins = 10.0 * np.log10(signal / noise)
+    margins = np.where(np.isfinite(margins), margins, -np.inf)
+    method = "synchronous average"
+    if orders.size < wanted.size:
+        method += "; above the angular Nyquist: orders " + ", ".join(
+            f"{n:d}" for n in wanted[wanted >= nyquist])
+    if config.gear is not None:
+        shared = (orders * config.gear.pinion_teeth) % config.gear.gear_teeth == 0
+        if shared.any():
+            margins = np.where(shared, -np.inf, margins)
+            method += "; not judged (pinion harmonics): orders " + ", ".join(
+                f"{n:d}" for n in orders[shared]
+            )
+    ch, i = np.unravel_index(int(np.argmax(margins)), margins.shape)
+    value = float(margins[ch, i])
+    threshold = sideband_threshold_db(1, noise_bins * windows, config.false_alarm / margins.size)
+    detected = value >= threshold
+    return Finding(
+        component=POLYGON,
+        detected=detected,
+        frequency_hz=float(orders[i] * axle_hz),
+        expected_hz=float(orders[i] * axle_hz),
+        margin_db=value,
+        level=level_for(value, detected, config),
+        threshold_db=threshold,
+        harmonics_db=tuple(float(m) for m in margins[ch]),
+        method=method,
+        channel=int(ch),
+    )
