@@ -60,7 +60,8 @@ def angular_rate(fs: float, shaft_hz: float) -> int:
 #: Noise bins either side of an order in :func:`synchronous_orders`, at most. A lightly damped
 #: resonance changes the spectrum within half an order at speed: at 294 km/h a healthy
 #: window's pinion order 17 stood on a hump 11.4 dB over the mean of the 253 bins of half an
-#: order (±65 Hz) either side and 5 dB over the nearest 32 (±16 Hz in a 2 s window).
+#: order (±65 Hz) either side and 5 dB over the nearest 32 (±16 Hz in a 2 s window, ±32 Hz
+#: in 1 s).
 NOISE_SPAN_BINS = 32
 
 #: Fraction of a record that :func:`synchronous_orders` tapers when asked to (half at each
@@ -85,14 +86,17 @@ def synchronous_orders(
     turn's own DFT estimates the same share only for white noise: each turn's rectangular
     window leaks the strong low-order content of the rail into every order, and at 300 km/h
     that put the share of a healthy engine 20 dB above what its TSA held.) Non-synchronous
-    lines within the span count as noise, so the share errs high.
+    lines within the span count as noise, so the share errs high there; on a resonance hump
+    narrower than the span it errs low (a review: +3.2 dB for Q = 100 at 1 kHz, R = 259).
 
     ``taper``: the record's ends are tapered first (TAPER_FRACTION, a split cosine bell).
     Untapered, the jump between the record's end and its start leaks the rail's band
     (0-400 Hz, 40-50 dB over the gear's orders at 300 km/h) into orders far above it as
-    1/f²: at 300 km/h it put the share at pinion order 4 (519 Hz) 12 dB over the tapered
-    spectrum's. A line on its order keeps its energy (the taper's mean is divided out) and
-    leaks -32 dB into every other bin, which caps a margin near 32 dB. Bins stay all but
+    1/f²: on a fault-free 300 km/h window the untapered share stood 7 dB over the tapered
+    one at pinion order 4 (519 Hz), 16-17 dB at orders 5 and 9, 6 dB at order 35 (vertical
+    channel). A line on its order keeps its energy (the taper's mean is divided out) and
+    leaks about -32 dB into the bins within ±30 of it (-50 dB at 32), which caps a margin
+    near 35 dB. Bins stay all but
     uncorrelated (0.001 in power) and a line 1 bin off is still all but rejected, which a
     Hann window would not do (-8 dB at 1.15 bins: the healthy bearing's 5 x BPFO line,
     1.15 bins from pinion order 8 in 1 s at 146 km/h, then alarmed the gear).
@@ -209,7 +213,7 @@ def gear_finding(
       out: the wheels turn with the axle and a polygon fills single axle orders; so does,
       with the cage's slip, the healthy bearing's 5 x BPFO line at 36.08 axle orders
       (pinion order 8, up to 15 dB), which in the family summed over all orders brought
-      1 s healthy windows at 144-148 km/h to 10.3 dB against the 11 dB floor (7.2 dB
+      1 s healthy windows at 144-148 km/h to 10.3 dB against the 11 dB floor (0.7 dB
       now). A fault on the pinion fills its odd orders as much as its even ones.
 
     The finding reports the statistic, gear and channel that stands furthest over its
@@ -317,7 +321,7 @@ def polygon_finding(
     outweighs its leakage): tapered, no polygon case missed now was found, healthy windows
     came up to 1 dB closer to their thresholds (a line at order 2.015 on the lateral
     channel, 172 km/h, seed 3070 of ``--healthy-seed 3000``: 1.7 -> 0.7 dB under) and the
-    taper's -32 dB floor capped the high-order polygon's margins at 18-23 dB over them.
+    taper's leakage floor capped the high-order polygon's margins at 18-23 dB over them.
 
     An order on a pinion harmonic (n·z1/z2 a whole number: with 14/63 teeth, orders 9, 18,
     27, ...) is locked to the axle as well and cannot be told from the pinion's own lines

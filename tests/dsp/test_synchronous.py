@@ -98,8 +98,8 @@ def test_order_tracked_gear_finding_reports_its_shaft_speed_in_hz(rng):
 
 
 def test_synchronous_noise_share_ignores_strong_content_below_the_first_order(rng):
-    # White noise (σ = 1) alone: each order's TSA energy over its noise share is
-    # F(2, 2(R - 1)), mean ≈ 1. A sine of amplitude a at a whole order o puts (a·P/2)² in
+    # White noise (σ = 1) alone: each order's TSA energy over its noise share is F(2, 2·m)
+    # for m noise bins, mean ≈ 1. A sine of amplitude a at a whole order o puts (a·P/2)² in
     # the TSA against a share P/R (P samples per turn, R turns): 0.05 at order 40 with
     # P = 640, R = 80 stands at 32, 15 dB. A rail-like sine 30 x the noise at 0.37 orders
     # must change neither: a per-turn DFT leaks it into every order (as 1/o²), which put
@@ -140,6 +140,10 @@ def test_tapered_synchronous_orders_keep_the_rail_band_out_of_high_orders(rng):
                 assert 10 * math.log10(s[0, 20] / n[0, 20]) == pytest.approx(15.0, abs=3.0)
     assert np.abs(excess[True]).max() < 0.5  # 64 bins x 79 orders: ±0.06 dB (1σ)
     assert np.mean(excess[False]) > 3.0
+    # The taper's gain is divided out: the line alone keeps (a·P/2)² = 256 exactly.
+    line = 0.05 * np.sin(2 * np.pi * 40 * shaft_hz * T)
+    alone = synchronous_orders(line[None], FS, shaft_hz, np.array([40]), taper=True)[0]
+    assert alone[0, 0] == pytest.approx((0.05 * 640 / 2) ** 2, rel=1e-3)
 
 
 def test_wheel_polygon_line(rng):
