@@ -11,7 +11,6 @@ the non-synchronous part at the same order (random rail irregularity and the res
 excites average out; a polygon, a shape of the wheel, does not).
 """
 
-import math
 from collections.abc import Callable
 from typing import NamedTuple
 
@@ -26,7 +25,6 @@ from rotor_sim.dsp.findings import (
     DiagnosisConfig,
     Finding,
     level_for,
-    too_short,
     unresolved,
 )
 from rotor_sim.dsp.line_evidence import line_margins
@@ -168,20 +166,41 @@ def _ratio_db(signal: np.ndarray, noise: np.ndarray) -> np.ndarray:
     return np.where(np.isnan(ratio), -np.inf, ratio)
 
 
-def sideband_threshold_db(orders: int, noise_dof: int, false_alarm: float) -> float:
+def sideband_threshold_db(
+    orders: float | np.ndarray, noise_dof: float | np.ndarray, false_alarm: float
+) -> float | np.ndarray:
     """Margin of the TSA sideband energy over its noise share that noise alone reaches.
 
-    With Gaussian noise each order of the TSA is a complex normal, so the family's energy
-    over the noise estimate is F-distributed with (2·orders, 2·noise_dof) degrees of freedom.
+    With Gaussian noise each order of the TSA is a complex normal, so the energy of
+    ``orders`` orders with equal noise over the noise estimate is F-distributed with
+    (2·orders, 2·noise_dof) degrees of freedom (for unequal noise, ``orders`` is the
+    effective number: :func:`effective_orders`).
     """
-    return 10.0 * math.log10(fdist.isf(false_alarm, 2 * orders, 2 * noise_dof))
+    return 10.0 * np.log10(fdist.isf(false_alarm, 2 * orders, 2 * noise_dof))
+
+
+def effective_orders(noise: np.ndarray) -> np.ndarray:
+    """How many orders of equal noise a sum of orders with these noise shares is worth.
+
+    A sum of k exponentials of means N_i is close to (ΣN)·χ²_ν/ν with ν = 2·(ΣN)²/ΣN²
+    (Satterthwaite, Biometrics Bulletin 2 (1946)): k for equal shares, 1 when one order's
+    share outweighs the rest, as the rail's band at pinion orders 4-6 does at low speed
+    (a review: with k assumed, a family over such orders alarmed 25 of 250 noise windows at
+    a 1e-2 false-alarm rate). Shape (channels, 1) for noise shares (channels, k); k where a
+    channel holds no noise at all.
+    """
+    total = noise.sum(axis=-1, keepdims=True)
+    squares = (noise**2).sum(axis=-1, keepdims=True)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        effective = total**2 / squares
+    return np.where(squares > 0, effective, noise.shape[-1])
 
 
 class _SidebandTest(NamedTuple):
     """One statistic of :func:`gear_finding` on one gear's sideband orders."""
 
     margins: np.ndarray  # dB, (channels, columns)
-    summed: int  # orders summed into each margin
+    summed: float | np.ndarray  # orders of equal noise each margin sums (effective_orders)
     noise_dof: int  # complex noise values per order behind each share
     shaft_hz: float
     orders: np.ndarray | None  # the order of each column; None: one column, the family
@@ -206,7 +225,8 @@ def gear_finding(
     - the family: its TSA energy summed over the orders, over the noise share, per channel
       (a fault spreading over many sidebands), over the orders that are not whole orders
       of the axle (on the pinion of 14/63 teeth, the odd ones; the axle gear has no
-      others and sums all of its own);
+      others and sums all of its own), its F quantile taken for the effective number of
+      orders (:func:`effective_orders`: one loud order makes the sum worth one);
     - the strongest single order among those same orders: a fault whose response sits in
       a few sidebands (the 0.5 mm crack of the engine: one order 26-29 dB at 60-150 km/h,
       17 dB at 300 km/h). The pinion's orders the axle shares (its even ones) are left
@@ -252,19 +272,24 @@ def gear_finding(
         kept = own if own.any() else np.ones_like(own)
         family = _ratio_db(signal[:, kept].sum(axis=-1, keepdims=True),
                            noise[:, kept].sum(axis=-1, keepdims=True))
-        tests.append(_SidebandTest(family, int(kept.sum()), noise_dof, shaft_hz, None))
+        tests.append(_SidebandTest(family, effective_orders(noise[:, kept]), noise_dof,
+                                   shaft_hz, None))
         if own.any():
             tests.append(_SidebandTest(_ratio_db(signal[:, own], noise[:, own]), 1, noise_dof,
                                        shaft_hz, orders[own]))
     if not tests:
-        return too_short(GEAR, mesh_hz, df)
+        turns = chans.shape[-1] / fs * max(hz for hz, _ in shafts)
+        return unresolved(GEAR, mesh_hz, f"{MIN_REVOLUTIONS} pinion turns, has {turns:.1f}"
+                          if turns < MIN_REVOLUTIONS else "sideband orders below the angular "
+                          "Nyquist at this rate and speed")
     looked = sum(t.margins.size for t in tests)
     best: tuple[float, float, int, _SidebandTest, int] | None = None
     for test in tests:
-        threshold = max(config.sideband_detect_db, sideband_threshold_db(
-            test.summed, test.summed * test.noise_dof, config.false_alarm / looked))
-        ch, col = np.unravel_index(int(np.argmax(test.margins)), test.margins.shape)
-        value = float(test.margins[ch, col])
+        thresholds = np.broadcast_to(np.maximum(config.sideband_detect_db, sideband_threshold_db(
+            test.summed, test.summed * test.noise_dof, config.false_alarm / looked)),
+            test.margins.shape)
+        ch, col = np.unravel_index(int(np.argmax(test.margins - thresholds)), test.margins.shape)
+        value, threshold = float(test.margins[ch, col]), float(thresholds[ch, col])
         if best is None or value - threshold > best[0] - best[1]:
             best = (value, threshold, int(ch), test, int(col))
     value, threshold, ch, test, col = best

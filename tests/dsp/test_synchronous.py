@@ -8,7 +8,11 @@ from scipy.stats import f as fdist
 
 from rotor_sim.dsp.diagnose import analyse_tracked, diagnose
 from rotor_sim.dsp.findings import GEAR, POLYGON, DiagnosisConfig, GearMesh, verdict
-from rotor_sim.dsp.synchronous import synchronous_orders
+from rotor_sim.dsp.synchronous import (
+    effective_orders,
+    sideband_threshold_db,
+    synchronous_orders,
+)
 
 FS = 12_800.0
 SECONDS = 4
@@ -207,3 +211,33 @@ def test_polygon_order_on_a_pinion_harmonic_is_not_judged(rng):
     assert not polygon.detected
     assert polygon.harmonics_db[1] == -np.inf
     assert "orders 18" in polygon.method
+
+
+def test_family_threshold_holds_when_one_orders_noise_outweighs_the_rest(rng):
+    # Under noise each order's TSA energy is its share N_i times an exponential, and each
+    # share is estimated from m = 64 bins. With equal shares the family's energy over its
+    # noise is F(2k, 2km); when three of 24 orders hold 3000, 1000 and 300 x the others'
+    # noise (the rail's band at pinion orders 4-6 at low speed) the sum is worth about 2
+    # orders (Satterthwaite 1946), and the F quantile for 24 is exceeded 18 x too often.
+    k, m, draws = 24, 64, 20_000
+    shares = np.ones(k)
+    shares[:3] = (3000.0, 1000.0, 300.0)
+    energy = shares * rng.exponential(size=(draws, k))
+    estimate = shares * rng.chisquare(2 * m, size=(draws, k)) / (2 * m)
+    family_db = 10 * np.log10(energy.sum(axis=-1) / estimate.sum(axis=-1))
+    effective = effective_orders(estimate)[:, 0]
+    assert np.median(effective) == pytest.approx(1.85, abs=0.1)  # (ΣN)² / ΣN² = 1.85
+    rate = np.mean(family_db > sideband_threshold_db(effective, effective * m, 1e-2))
+    assert rate == pytest.approx(1e-2, rel=0.4)  # 1.2e-2 measured
+    assert np.mean(family_db > sideband_threshold_db(k, k * m, 1e-2)) > 0.1
+    equal = effective_orders(np.ones((1, k)))
+    assert equal[0, 0] == pytest.approx(k)
+
+
+def test_a_window_of_too_few_pinion_turns_says_so(rng):
+    # 0.15 s at axle 5 Hz holds 3.4 turns of the 22.5 Hz pinion, fewer than MIN_REVOLUTIONS.
+    x = rng.standard_normal(int(0.15 * FS))
+    gear = next(f for f in diagnose(x, FS, 5.0, DiagnosisConfig(gear=GearMesh(14, 63)))
+                if f.component == GEAR)
+    assert not gear.detected
+    assert gear.method == "unresolved: needs 4 pinion turns, has 3.4"
