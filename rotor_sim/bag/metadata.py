@@ -138,6 +138,8 @@ class BagMetadata:
         """
         path = Path(bag_dir) / METADATA_FILE
         if not path.is_file():
+            if not any(Path(bag_dir).glob("*.mcap")):
+                raise BagMetadataError(f"{bag_dir}: not a bag (no metadata.yaml, no .mcap file)")
             raise BagMetadataError(
                 f"{path}: missing; a bag directory needs metadata.yaml "
                 f"(rebuild it with `rotor-sim bag reindex {bag_dir}`)"

@@ -162,7 +162,7 @@ def _stream_messages(stream: BinaryIO, scan: McapScan) -> Iterator[tuple[str, Me
         scan.complete = False
         scan.problem = (
             f"{scan.path}: truncated or corrupt after {scan.message_count} readable messages "
-            f"({_describe(exc)})"
+            f"({_describe(exc)}; `rotor-sim bag reindex` on its directory keeps those)"
         )
         return
     if not footer_seen:
