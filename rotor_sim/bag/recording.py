@@ -145,5 +145,6 @@ def load_bag(path: Path) -> Recording:
         gear=gear,
         channels=tables[0][2],
         load_channel=channel_index(path, info.get("load_channel"), tables[0][2]),
+        wheelset=True,
         metadata=metadata,
     )

@@ -16,7 +16,6 @@ if TYPE_CHECKING:  # the DSP is imported when a command runs, not at start-up
     from rotor_sim.dsp.findings import DiagnosisConfig, Finding, GearMesh
     from rotor_sim.model.kinematics import BearingGeometry
 
-HELP = "Diagnose gear, bearing and wheel faults in a recording (bag, .npz, .npy, .csv, .wav)."
 
 BEARING_FORM = "rollers=N,roller_diameter=M,pitch_diameter=M,contact_angle=DEG"
 GEAR_FORM = "teeth=Z1,Z2"
@@ -40,8 +39,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--gear", metavar=GEAR_FORM, help="pinion and axle-gear teeth (the pinion drives)"
     )
     parser.add_argument(
-        "--polygon-orders", metavar="N,N,...", help="wheel polygon orders to look for"
-    )
+        "--polygon-orders", metavar="N,N,...",
+        help="wheel polygon orders to look for (default: 1,2,3 when the recording gives an "
+        "axle speed, as rotor-sim's do; none otherwise)")
     parser.add_argument(
         "--bearing-channel", metavar="NAME|N",
         help="channel the bearings are judged on, the one along their load: a name the file "
@@ -82,17 +82,22 @@ def parse_bearing(text: str) -> BearingGeometry:
     rollers = pairs["rollers"]
     if not rollers.isdigit():
         raise UsageError(f"--bearing rollers={rollers!r}: expected a whole number >= 3")
+    angle = pairs.get("contact_angle", "0")
+    try:
+        degrees = float(angle)
+    except ValueError:
+        degrees = math.nan
+    if not 0.0 <= degrees < 90.0:
+        raise UsageError(f"--bearing contact_angle={angle!r}: expected degrees in [0, 90)")
     try:
         return BearingGeometry(
             int(rollers),
             _positive("--bearing roller_diameter", pairs["roller_diameter"], "metres > 0"),
             _positive("--bearing pitch_diameter", pairs["pitch_diameter"], "metres > 0"),
-            math.radians(float(pairs.get("contact_angle", "0"))),
+            math.radians(degrees),
         )
-    except ValueError as err:
-        if isinstance(err, (GeometryError, UsageError)):
-            raise UsageError(f"--bearing: {err}") from None
-        raise UsageError(f"--bearing {text!r}: expected {BEARING_FORM}") from None
+    except GeometryError as err:
+        raise UsageError(f"--bearing: {err}") from None
 
 
 def parse_gear(text: str) -> GearMesh:
@@ -136,15 +141,18 @@ def parse_orders(text: str) -> tuple[int, ...]:
 
 
 def _report(findings: list[Finding], path: Path, fs: float, shaft_hz: float) -> str:
-    lines = [f"{path}: fs {fs:g} Hz, shaft {shaft_hz:.3f} Hz"]
+    lines = [f"{path}: fs {fs:g} Hz, shaft {shaft_hz:.4f} Hz"]
     lines.append(f"{'component':<24} {'detected':<8} {'f Hz':>9} {'expected':>9} {'margin dB':>9}")
     for f in findings:
+        judged = f"{f.margin_db:9.1f}" if f.judged else f"  {f.method}"
         lines.append(
             f"{f.component:<24} {'yes' if f.detected else 'no':<8} {f.frequency_hz:9.2f} "
-            f"{f.expected_hz:9.2f} {f.margin_db:9.1f}"
+            f"{f.expected_hz:9.2f} {judged}"
         )
     detected = [f.component for f in findings if f.detected]
-    lines.append("verdict: " + (", ".join(detected) if detected else "healthy (nothing detected)"))
+    unjudged = [f.component for f in findings if not f.judged]
+    lines.append("verdict: " + (", ".join(detected) if detected else "healthy (nothing detected)")
+                 + (f"; not judged: {', '.join(unjudged)}" if unjudged else ""))
     return "\n".join(lines)
 
 
@@ -159,10 +167,12 @@ def plot(analysis: Analysis, config: DiagnosisConfig, out_path: str) -> None:
 
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(10, 7), constrained_layout=True)
     findings = {f.component: f for f in analysis.findings}
-    channel = next((f.channel for f in analysis.findings if f.detected), 0)
+    channel = next((f.channel for f in analysis.findings if f.detected),
+                   config.bearing_channels[0] if config.bearing_channels else 0)
     spectrum = np.sqrt(analysis.spectrum[channel])
     top.semilogy(np.arange(spectrum.size) * analysis.spectrum_df, spectrum, lw=0.6, color="0.2")
-    top.set(xlabel="frequency, Hz", ylabel="amplitude", title=f"spectrum, channel {channel}")
+    top.set(xlabel="frequency, Hz", ylabel="amplitude (the recording's unit)",
+            title=f"spectrum, channel {channel}")
     colours = dict(zip(findings, plt.rcParams["axes.prop_cycle"].by_key()["color"], strict=False))
     marks = {}
     if config.gear is not None:
@@ -208,7 +218,7 @@ def run(args: argparse.Namespace) -> int:
     from rotor_sim.commands.common import IMAGE_SUFFIXES, check_output
     from rotor_sim.dsp.diagnose import analyse_tracked
     from rotor_sim.dsp.errors import SignalError
-    from rotor_sim.dsp.findings import DiagnosisConfig, verdict
+    from rotor_sim.dsp.findings import WHEEL_POLYGON_ORDERS, DiagnosisConfig, verdict
     from rotor_sim.dsp.io import load_recording
 
     def fail(code: int, message: str) -> int:
@@ -220,7 +230,7 @@ def run(args: argparse.Namespace) -> int:
         shaft = None if args.shaft_hz is None else _positive("--shaft-hz", args.shaft_hz, "HZ > 0")
         bearing = None if args.bearing is None else parse_bearing(args.bearing)
         gear = None if args.gear is None else parse_gear(args.gear)
-        orders = () if args.polygon_orders is None else parse_orders(args.polygon_orders)
+        orders = None if args.polygon_orders is None else parse_orders(args.polygon_orders)
     except UsageError as err:
         return fail(2, str(err))
     if args.plot and (problem := check_output("--plot", Path(args.plot), IMAGE_SUFFIXES)):
@@ -229,6 +239,13 @@ def run(args: argparse.Namespace) -> int:
         recording = load_recording(args.path)
     except SignalError as err:
         return fail(1, str(err))
+    for option, given, own, unit in (("--fs", fs, recording.fs, "Hz"),
+                                      ("--shaft-hz", shaft, recording.shaft_hz, "Hz")):
+        if given is not None and own is not None and abs(given - own) > 1e-3 * own:
+            print(f"rotor-sim analyze: warning: {option} {given:g} {unit} overrides the "
+                  f"{own:g} {unit} {args.path} gives", file=sys.stderr)
+    if orders is None:
+        orders = WHEEL_POLYGON_ORDERS if recording.wheelset else ()
     fs = fs or recording.fs
     speed = shaft if shaft is not None else recording.shaft_speed_hz
     shaft = shaft or recording.shaft_hz
@@ -261,6 +278,7 @@ def run(args: argparse.Namespace) -> int:
             "fs": fs,
             "shaft_hz": shaft,
             "verdict": verdict(analysis.findings),
+            "not_judged": [f.component for f in analysis.findings if not f.judged],
             "findings": [f.as_dict() for f in analysis.findings],
         }
         print(json.dumps(out, indent=2))
@@ -271,4 +289,8 @@ def run(args: argparse.Namespace) -> int:
             plot(analysis, config, args.plot)
         except OSError as err:
             return fail(1, f"--plot {args.plot}: {err}")
+        print(f"plot: {args.plot}", file=sys.stderr)
+    if not any(f.judged for f in analysis.findings):
+        return fail(1, f"{args.path}: no component could be judged (too short for every one: "
+                    "see each finding's method)")
     return 0

@@ -36,7 +36,6 @@ if TYPE_CHECKING:
 
     from rotor_sim.dsp.io import Recording
 
-HELP = "Record a faulty run with live diagnostics; print the verdict, plot next to the bag."
 
 MAX_LEAD_S = 2.0  # s of samples the clock may run ahead of the last verdict (50 tables)
 LEAD_TABLES = 4.5  # tables the clock may run ahead of the simulator (half a table: rounding)
@@ -351,7 +350,7 @@ def write_plots(bag: Path, truth: dict, campbell_steps: int) -> list[Path]:
     from rotor_sim.commands.analyze import plot as plot_spectra
     from rotor_sim.commands.campbell import plot_campbell
     from rotor_sim.dsp.diagnose import analyse_tracked
-    from rotor_sim.dsp.findings import DiagnosisConfig
+    from rotor_sim.dsp.findings import WHEEL_POLYGON_ORDERS, DiagnosisConfig
     from rotor_sim.model.assembly import assemble
     from rotor_sim.model.config import load_transmission
     from rotor_sim.model.modal import campbell, critical_speeds
@@ -363,7 +362,7 @@ def write_plots(bag: Path, truth: dict, campbell_steps: int) -> list[Path]:
              Path(f"{stem}_campbell.png")]
     plot_time_signal(recording, paths[0], truth)
     config = DiagnosisConfig(bearing=recording.bearing, gear=recording.gear,
-                             polygon_orders=(1, 2, 3))
+                             polygon_orders=WHEEL_POLYGON_ORDERS)
     speed = recording.shaft_speed_hz if recording.shaft_speed_hz is not None else \
         recording.shaft_hz
     plot_spectra(analyse_tracked(recording.signal, recording.fs, config, speed), config,

@@ -22,6 +22,9 @@ from rotor_sim.model.kinematics import (
 
 GEAR, OUTER, INNER, ROLLING, CAGE, POLYGON = COMPONENTS
 BEARING_COMPONENTS = (OUTER, INNER, ROLLING, CAGE)
+#: Wheel polygon orders looked for on a wheelset unless told otherwise (the diagnostics
+#: node, the demo, ``rotor-sim analyze`` of a recording that gives an axle speed).
+WHEEL_POLYGON_ORDERS = (1, 2, 3)
 
 
 class Level(IntEnum):
@@ -197,6 +200,11 @@ class Finding:
     channel: int = 0
     sideband_hz: float | None = None
 
+    @property
+    def judged(self) -> bool:
+        """False for a component the window could not judge (:func:`unresolved`)."""
+        return not self.method.startswith(UNRESOLVED)
+
     def as_dict(self) -> dict:
         """JSON-ready form (the keys of ``rotor-sim analyze --json``); no line found is None."""
 
@@ -215,6 +223,7 @@ class Finding:
             "sidebands_db": [number(m, 2) for m in self.sidebands_db],
             "band_hz": None if self.band_hz is None else [round(b, 1) for b in self.band_hz],
             "method": self.method,
+            "judged": self.judged,
             "channel": int(self.channel),
             "sideband_hz": None if self.sideband_hz is None else number(self.sideband_hz, 3),
         }
@@ -243,6 +252,10 @@ def level_for(margin_db: float, detected: bool, config: DiagnosisConfig) -> Leve
     return Level.ERROR if margin_db >= config.error_db else Level.WARN
 
 
+#: How the ``method`` of a component the window cannot judge begins.
+UNRESOLVED = "unresolved: needs "
+
+
 def unresolved(component: str, expected_hz: float, needs: str) -> Finding:
     """A component the window cannot judge (``needs``: what it lacks, e.g. length)."""
     return Finding(
@@ -251,7 +264,7 @@ def unresolved(component: str, expected_hz: float, needs: str) -> Finding:
         frequency_hz=expected_hz,
         expected_hz=expected_hz,
         margin_db=float("nan"),
-        method=f"unresolved: needs {needs}",
+        method=UNRESOLVED + needs,
     )
 
 

@@ -55,6 +55,8 @@ class Recording:
         channels: the channels' names, if the file gives them.
         load_channel: index of the channel along the bearing's radial load, if the file
             names it (``load_channel``; the bearing verdicts are judged there).
+        wheelset: the shaft is a wheelset's axle (the file gives an axle speed:
+            ``axle_speed_hz``, or a bag's axle joint), so wheel polygons apply.
         metadata: any other scalar fields of the file (label, load, ...).
     """
 
@@ -67,6 +69,7 @@ class Recording:
     gear: GearMesh | None = None
     channels: tuple[str, ...] | None = None
     load_channel: int | None = None
+    wheelset: bool = False
     metadata: dict = field(default_factory=dict)
 
 
@@ -131,8 +134,9 @@ def _first(archive: np.lib.npyio.NpzFile, names: tuple[str, ...]) -> str | None:
 
 def load_npz(path: Path) -> Recording:
     """Read an ``.npz`` recording (see the module docstring for its fields)."""
-    if not zipfile.is_zipfile(path):  # else numpy takes it for a pickle and says so
-        raise RecordingError(f"{path}: not an .npz archive (no zip structure)")
+    with open(path, "rb") as handle:  # an unreadable file says so (is_zipfile says False)
+        if not zipfile.is_zipfile(handle):  # else numpy takes it for a pickle and says so
+            raise RecordingError(f"{path}: not an .npz archive (no zip structure)")
     with np.load(path, allow_pickle=False) as archive:
         key = _first(archive, ("signal", "accel"))
         if key is None:
@@ -141,7 +145,8 @@ def load_npz(path: Path) -> Recording:
                 f"(fields: {', '.join(archive.files) or 'none'})"
             )
         signal = archive[key]
-        speed = archive["axle_speed_hz"] if "axle_speed_hz" in archive.files else None
+        wheelset = "axle_speed_hz" in archive.files
+        speed = archive["axle_speed_hz"] if wheelset else None
         channels = tuple(str(c) for c in np.atleast_1d(archive["channels"])) \
             if "channels" in archive.files else None
         fields = {k: _scalar(archive[k]) for k in archive.files if k not in (key, "axle_speed_hz")}
@@ -176,6 +181,7 @@ def load_npz(path: Path) -> Recording:
         gear=gear,
         channels=channels,
         load_channel=channel_index(path, fields.get("load_channel"), channels),
+        wheelset=wheelset,
         metadata=fields,
     )
 
@@ -212,11 +218,17 @@ def load_wav(path: Path) -> Recording:
     """Read a ``.wav`` file; integer PCM is scaled to [-1, 1)."""
     from scipy.io import wavfile
 
+    with open(path, "rb") as handle:
+        head = handle.read(12)
+    if head[:4] not in (b"RIFF", b"RIFX", b"RF64") or head[8:12] != b"WAVE":
+        raise RecordingError(f"{path}: not a WAV file (no RIFF/WAVE header)")
     try:
         fs, data = wavfile.read(path)
-    except Exception as err:  # scipy's parser fails on truncated files in many ways
-        raise RecordingError(f"{path}: not a readable WAV file ({type(err).__name__}: "
-                             f"{err})") from None
+    except (ValueError, EOFError) as err:
+        raise RecordingError(f"{path}: not a readable WAV file ({err})") from None
+    except Exception:  # scipy's parser fails on damaged chunks in other ways too
+        raise RecordingError(f"{path}: not a readable WAV file (its fmt or data chunk "
+                             "does not parse)") from None
     if data.dtype.kind in "iu":
         info = np.iinfo(data.dtype)
         data = (data.astype(np.float64) - (info.max + 1 + info.min) / 2) / (

@@ -38,7 +38,7 @@ from std_msgs.msg import Float32MultiArray, MultiArrayDimension
 
 from rotor_sim.dsp.diagnose import Diagnoser, LevelTracker
 from rotor_sim.dsp.errors import SignalError
-from rotor_sim.dsp.findings import DiagnosisConfig, Finding, GearMesh
+from rotor_sim.dsp.findings import WHEEL_POLYGON_ORDERS, DiagnosisConfig, Finding, GearMesh
 from rotor_sim.dsp.indicators import indicators
 from rotor_sim.model.config import ConfigError
 from rotor_sim.model.faults import check_range
@@ -180,7 +180,8 @@ class DiagnosticsNode(Node):
             "bearing.contact_angle": (0.0, "contact angle α, rad"),
             "gear.pinion_teeth": (0, "pinion teeth z1 (0 = from accel/info)"),
             "gear.gear_teeth": (0, "axle gear teeth z2"),
-            "polygon_orders": ([1, 2, 3], "wheel polygon orders N looked for at N x axle speed"),
+            "polygon_orders": (list(WHEEL_POLYGON_ORDERS),
+                               "wheel polygon orders N looked for at N x axle speed"),
             "detect_db": (13.0, "margin over the noise floor that counts as detected, dB"),
             "error_db": (20.0, "margin that raises ERROR rather than WARN, dB"),
             "fundamental_db": (6.0, "least margin of the fault frequency's own line, dB"),

@@ -133,3 +133,76 @@ def test_a_flat_line_is_refused_not_diagnosed(tmp_path, capsys):
                  "--gear", "teeth=14,63"]) == 1
     err = capsys.readouterr().err
     assert "flat.csv: channel 0 constant at 3: a flat line (sensor dead or disconnected?)" in err
+
+
+def test_a_wheelsets_recording_is_checked_for_polygons_by_default(tmp_path, capsys):
+    # An axle speed in the file (rotor-sim's recordings) means a wheelset: orders 1-3 are
+    # looked for as the diagnostics node does; a plain shaft speed (CWRU) means no wheels.
+    fs, axle_hz = 12800.0, 8.0
+    t = np.arange(int(4 * fs)) / fs
+    x = np.random.default_rng(2).standard_normal(t.size) + 0.2 * np.sin(2 * np.pi * 2 * axle_hz * t)
+    path = tmp_path / "axle.npz"
+    np.savez(path, accel=x[:, None], fs_hz=fs, axle_speed_hz=np.full(t.size, axle_hz),
+             pinion_teeth=14, gear_teeth=63)
+    assert main(["analyze", str(path), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["verdict"] == ["wheel_polygon"]
+    shaft = tmp_path / "shaft.npz"
+    np.savez(shaft, accel=x[:, None], fs_hz=fs, shaft_hz=axle_hz, pinion_teeth=14, gear_teeth=63)
+    assert main(["analyze", str(shaft), "--json"]) == 0
+    assert "wheel_polygon" not in {f["component"] for f in json.loads(capsys.readouterr().out)
+                                   ["findings"]}
+
+
+def test_a_record_too_short_to_judge_is_not_called_healthy(tmp_path, capsys):
+    # 0.1 s at axle 8 Hz: under 4 pinion turns and too short for the bearing lines.
+    path = tmp_path / "short.csv"
+    np.savetxt(path, np.random.default_rng(4).standard_normal(1280))
+    args = ["analyze", str(path), "--fs", "12800", "--shaft-hz", "8", "--bearing", BEARING,
+            "--gear", "teeth=14,63"]
+    assert main([*args, "--json"]) == 1
+    captured = capsys.readouterr()
+    assert json.loads(captured.out)["verdict"] == []
+    assert set(json.loads(captured.out)["not_judged"]) >= {"gear", "bearing_cage"}
+    assert "no component could be judged" in captured.err
+    assert main(args) == 1
+    assert "unresolved: needs 4 pinion turns" in capsys.readouterr().out
+
+
+def test_a_rate_that_overrides_the_files_is_warned_about(cwru_dir, capsys):
+    assert main(["analyze", str(cwru_dir / CWRU_OUTER), "--fs", "48000"]) == 0
+    assert "warning: --fs 48000 Hz overrides the 12000 Hz" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("name", "content", "message"),
+    [
+        ("noise.wav", b"\x00\x01" * 500, "noise.wav: not a WAV file (no RIFF/WAVE header)"),
+        ("cut.wav", b"RIFF\x10\x00\x00\x00WAVEfmt ", "cut.wav: not a readable WAV file ("),
+    ],
+)
+def test_a_damaged_wav_says_what_is_wrong(tmp_path, capsys, name, content, message):
+    (tmp_path / name).write_bytes(content)
+    assert main(["analyze", str(tmp_path / name), "--shaft-hz", "10", "--bearing", BEARING]) == 1
+    err = capsys.readouterr().err
+    assert message in err and "UnboundLocalError" not in err and err.count("\n") == 1
+
+
+def test_a_directory_that_is_no_bag_is_named_so(tmp_path, capsys):
+    (tmp_path / "notes.txt").write_text("not a bag")
+    assert main(["analyze", str(tmp_path)]) == 1
+    assert "not a bag (no metadata.yaml, no .mcap file)" in capsys.readouterr().err
+
+
+def test_contact_angle_is_checked_in_the_degrees_it_is_given_in(cwru_dir, capsys):
+    bearing = "rollers=9,roller_diameter=0.00794,pitch_diameter=0.03904,contact_angle=95"
+    assert main(["analyze", str(cwru_dir / CWRU_OUTER), "--bearing", bearing]) == 2
+    assert "contact_angle='95': expected degrees in [0, 90)" in capsys.readouterr().err
+
+
+def test_an_unknown_option_gets_the_subcommands_usage(cwru_dir, capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(["analyze", str(cwru_dir / CWRU_OUTER), "--jsn"])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert "usage: rotor-sim analyze" in err and "unrecognized arguments: --jsn" in err
