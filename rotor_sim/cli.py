@@ -1,12 +1,13 @@
 """The ``rotor-sim`` command: one entry point, one module per subcommand.
 
-Each module in ``rotor_sim.commands`` defines ``HELP`` (one line), ``add_arguments(parser)``
-and ``run(args) -> int``. Modules are imported only when their subcommand runs, so
-``rotor-sim modal`` never loads rclpy.
+Each module in ``rotor_sim.commands`` defines ``add_arguments(parser)`` and
+``run(args) -> int``; its one-line help is in :data:`SUBCOMMANDS`. Modules are imported only
+when their subcommand runs, so ``rotor-sim modal`` never loads rclpy.
 """
 
 import argparse
 import importlib
+import os
 import sys
 from types import ModuleType
 
@@ -19,7 +20,8 @@ SUBCOMMANDS: dict[str, str] = {
     "record": "Record topics into a rosbag2 bag with MCAP storage (like ros2 bag record).",
     "play": "Replay a bag directory or .mcap file (like ros2 bag play).",
     "bag": "Inspect and repair bags: info, reindex (like ros2 bag info / reindex).",
-    "analyze": "Diagnose gear, bearing and wheel faults in a recording (.npz, .npy, .csv, .wav).",
+    "analyze": "Diagnose gear, bearing and wheel faults in a recording (bag, .mcap, .npz, .npy,"
+    " .csv, .wav).",
     "simulator": "Run the simulator node: accel tables, info, joint states, pulses, ground truth.",
     "diagnostics": "Run the diagnostics node: verdicts per component on /diagnostics.",
     "up": "Start simulator + diagnostics (+ recorder, + Foxglove bridge) live until Ctrl-C.",
@@ -31,26 +33,34 @@ def _module(name: str) -> ModuleType:
     return importlib.import_module(f"rotor_sim.commands.{name}")
 
 
-def build_parser(argv: list[str]) -> argparse.ArgumentParser:
-    """Parser with every subcommand; only the chosen one's module is imported."""
+def parse(argv: list[str]) -> argparse.Namespace:
+    """Parsed arguments; only the chosen subcommand's module is imported. An unknown option
+    is reported with that subcommand's usage (argparse would give the top level's)."""
     parser = argparse.ArgumentParser(prog="rotor-sim", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     chosen = next((a for a in argv if not a.startswith("-")), None)
+    parsers = {}
     for name, help_text in SUBCOMMANDS.items():
-        sub_parser = sub.add_parser(name, help=help_text, description=help_text)
+        parsers[name] = sub.add_parser(name, help=help_text, description=help_text)
         if name == chosen:
-            _module(name).add_arguments(sub_parser)
-    return parser
+            _module(name).add_arguments(parsers[name])
+    args, unknown = parser.parse_known_args(argv)
+    if unknown:
+        parsers[args.command].error(f"unrecognized arguments: {' '.join(unknown)}")
+    return args
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run ``rotor-sim``; returns the process exit code."""
     argv = sys.argv[1:] if argv is None else argv
     try:
-        args = build_parser(argv).parse_args(argv)
+        args = parse(argv)
         return int(_module(args.command).run(args) or 0)
     except KeyboardInterrupt:  # Ctrl-C (or a supervisor's stop) before a command's own handler
         return 130
+    except BrokenPipeError:  # stdout's reader left (`| head`): not worth a traceback
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # Python docs, signal
+        return 1
 
 
 if __name__ == "__main__":

@@ -43,8 +43,18 @@ def scenario_file(name: str) -> Path:
 
 def resolve_scenario(name: str) -> Path:
     """A scenario given by name (``config/scenarios/<name>.yaml``) or by path (a ``.yaml``
-    / ``.yml`` name, or any file that exists)."""
+    / ``.yml`` name, or any file that exists).
+
+    Raises:
+        ConfigError: a name with no scenario file; the message lists the names there are.
+    """
+    from rotor_sim.model.config import ConfigError
+
     path = Path(name)
     if path.suffix in (".yaml", ".yml") or path.is_file():
         return path
-    return scenario_file(name)
+    path = scenario_file(name)
+    if not path.is_file():
+        known = ", ".join(sorted(p.stem for p in path.parent.glob("*.yaml")))
+        raise ConfigError(f"scenario {name!r}: no {path} (scenarios: {known})")
+    return path

@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 import sys
 
-HELP = "Inspect and repair bags: info, reindex (like ros2 bag info / reindex)."
-
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """``info BAG`` and ``reindex DIR``."""

@@ -6,8 +6,6 @@ import argparse
 import re
 import sys
 
-HELP = "Foxglove WebSocket server relaying live ROS topics with their ROS 2 schemas."
-
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the bridge's options."""

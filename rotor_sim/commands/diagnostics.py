@@ -10,8 +10,6 @@ import argparse
 from rotor_sim.commands.simulator import add_params_arguments, run_node
 from rotor_sim.nodes import DIAGNOSTICS_NODE
 
-HELP = "Run the diagnostics node: verdicts per component on /diagnostics from accel tables."
-
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``rotor-sim diagnostics``."""

@@ -7,8 +7,6 @@ import signal
 import sys
 import threading
 
-HELP = "Replay a bag directory or .mcap file (like ros2 bag play)."
-
 
 def _remap(text: str) -> tuple[str, str]:
     old, sep, new = text.partition(":=")

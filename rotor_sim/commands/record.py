@@ -9,8 +9,6 @@ from datetime import datetime
 
 from rotor_sim.commands.common import ros_session, spin_until_stopped
 
-HELP = "Record topics into a rosbag2 bag with MCAP storage (like `ros2 bag record`)."
-
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``ros2 bag record`` that apply here."""

@@ -26,11 +26,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_config_argument(parser)
     parser.add_argument("--scenario", default="healthy",
                         help="scenario name in config/scenarios/ or a YAML path (default healthy)")
-    parser.add_argument("--duration", type=float, default=10.0, help="simulated seconds")
+    parser.add_argument("--duration", type=float, default=10.0,
+                        help="simulated seconds (default 10)")
     parser.add_argument("--speed-kmh", type=float, default=None,
                         help="constant train speed, km/h (overrides the scenario)")
     parser.add_argument("--seed", type=int, default=None, help="random seed (overrides)")
-    parser.add_argument("--out", type=Path, default=Path("run.npz"), help="output .npz")
+    parser.add_argument("--out", type=Path, default=Path("run.npz"),
+                        help="output .npz (default run.npz)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 

@@ -20,7 +20,6 @@ from rotor_sim.paths import config_dir
 if TYPE_CHECKING:  # rclpy is imported when a node runs, not at start-up
     from rotor_sim.nodes.simulator import SimulatorNode
 
-HELP = "Run the simulator node: accel tables, info, joint states, pulses, ground truth."
 #: How long a run that ends by itself waits for its subscribers' acknowledgements, s.
 FLUSH_TIMEOUT_S = 5.0
 

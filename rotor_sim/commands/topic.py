@@ -15,7 +15,6 @@ if TYPE_CHECKING:
 
     from rotor_sim.nodes.topic_tools import BandwidthMeter, RateMeter
 
-HELP = "Inspect live topics: list, info, echo, hz, bw (like ros2 topic)."
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

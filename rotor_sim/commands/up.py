@@ -15,7 +15,6 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from rotor_sim.supervisor import Child
 
-HELP = "Start simulator + diagnostics (+ recorder, + Foxglove bridge) live until Ctrl-C."
 
 #: Topics outside the sensor namespace that a recording of the demo set keeps.
 GLOBAL_TOPICS = ("/diagnostics", "/clock")

@@ -35,7 +35,8 @@ def test_bad_arguments_give_one_line_and_exit_2(tmp_path):
     assert "--duration = -1.0: allowed (0, 100000] s" in result.stderr
     result = run("--scenario", "no_such_scenario", "--out", str(tmp_path / "x.npz"))
     assert result.returncode == 2
-    assert "no_such_scenario.yaml: cannot read" in result.stderr
+    assert "scenario 'no_such_scenario': no " in result.stderr
+    assert "(scenarios: all_faults, combined, healthy," in result.stderr
     assert "Traceback" not in result.stderr
     # An output that cannot be written is refused before the run, not after it.
     result = run("--out", str(tmp_path / "missing" / "x.npz"))
