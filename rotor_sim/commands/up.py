@@ -30,7 +30,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--bridge", action="store_true",
                         help="also start the Foxglove WebSocket bridge (ws://127.0.0.1:8765)")
     parser.add_argument("--stop-timeout", type=float, default=10.0, metavar="S",
-                        help="grace after SIGINT before SIGTERM, and again before SIGKILL, s")
+                        help="grace after SIGINT before SIGTERM, and again before SIGKILL, s "
+                        "(default 10)")
 
 
 def record_regex(namespace: str) -> str:
