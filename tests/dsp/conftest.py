@@ -5,6 +5,12 @@ import pytest
 
 from rotor_sim.model.kinematics import BearingGeometry
 
+#: The synthetic windows of the verdict tests: 4 s at 12.8 kHz.
+FS = 12_800.0
+SECONDS = 4
+N = int(SECONDS * FS)
+T = np.arange(N) / FS
+
 
 def impacts(
     n: int,

@@ -22,12 +22,8 @@ from rotor_sim.dsp.findings import (
 )
 from rotor_sim.model.kinematics import bearing_frequencies
 
-from .conftest import impacts
+from .conftest import FS, SECONDS, N, T, impacts
 
-FS = 12_800.0
-SECONDS = 4
-N = int(SECONDS * FS)
-T = np.arange(N) / FS
 SHAFT_HZ = 25.0  # the seed bearing on a shaft this fast: BPFO 180 Hz, FTF 10.6 Hz
 
 

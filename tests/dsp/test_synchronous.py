@@ -14,10 +14,7 @@ from rotor_sim.dsp.synchronous import (
     synchronous_orders,
 )
 
-FS = 12_800.0
-SECONDS = 4
-N = int(SECONDS * FS)
-T = np.arange(N) / FS
+from .conftest import FS, SECONDS, N, T
 
 
 def _mesh(rng, modulation: float) -> tuple[np.ndarray, DiagnosisConfig, float]:
