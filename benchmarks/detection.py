@@ -42,6 +42,7 @@ from rotor_sim.dsp.findings import (
     OUTER,
     POLYGON,
     ROLLING,
+    WHEEL_POLYGON_ORDERS,
     DiagnosisConfig,
     Finding,
     GearMesh,
@@ -52,7 +53,6 @@ from rotor_sim.model.scenario import Faults
 from rotor_sim.model.simulation import Block, Simulation
 
 TRANSIENT_S = 0.5
-POLYGON_ORDERS = (1, 2, 3, *range(18, 25))
 
 #: scenario -> (fault field, component it must raise, size fields scaled by --scale)
 FAULTS = {
@@ -137,7 +137,7 @@ def diagnosis_config(sim: Simulation, detect_db: float | None = None) -> Diagnos
     config = DiagnosisConfig(
         bearing=sim.bearing_geometry,
         gear=GearMesh(sim.mesh.pinion.teeth, sim.mesh.gear.teeth),
-        polygon_orders=POLYGON_ORDERS,
+        polygon_orders=WHEEL_POLYGON_ORDERS,
         bearing_channels=(CHANNELS.index(LOAD_CHANNEL),),
     )
     return config if detect_db is None else dataclasses.replace(config, detect_db=detect_db)

@@ -20,7 +20,7 @@
     bearing.contact_angle: 0.0     # contact angle alpha, rad
     gear.pinion_teeth: 0       # pinion teeth z1
     gear.gear_teeth: 0         # axle gear teeth z2
-    polygon_orders: [1, 2, 3]  # wheel polygon orders N looked for at N x axle speed
+    polygon_orders: [1, 2, 3, 18, 19, 20, 21, 22, 23, 24]  # N looked for at N x axle speed
     # Thresholds, from 1 s windows of the engine (benchmarks/detection.py --window-s 1
     # --healthy 200 --no-faults --detect-db 13, bearings on the vertical channel; measured
     # 2026-12-16): healthy windows at 40-320 km/h reach 12.3 dB on the inner race, 9.4 on

@@ -23,8 +23,10 @@ from rotor_sim.model.kinematics import (
 GEAR, OUTER, INNER, ROLLING, CAGE, POLYGON = COMPONENTS
 BEARING_COMPONENTS = (OUTER, INNER, ROLLING, CAGE)
 #: Wheel polygon orders looked for on a wheelset unless told otherwise (the diagnostics
-#: node, the demo, ``rotor-sim analyze`` of a recording that gives an axle speed).
-WHEEL_POLYGON_ORDERS = (1, 2, 3)
+#: node, the demo, ``rotor-sim analyze`` of a recording that gives an axle speed, the
+#: synthetic matrix): out-of-round 1-3 (the seed's case) and the 20-24 high-speed wheels
+#: develop (DESIGN.md §6), from 18.
+WHEEL_POLYGON_ORDERS = (1, 2, 3, *range(18, 25))
 
 
 class Level(IntEnum):
