@@ -114,8 +114,8 @@ def load_bag(path: Path) -> Recording:
                             joints.append((stamp, rate / (2 * math.pi)))
                 else:
                     pulses.append(sample_table.stamp_to_seconds(msg.time_ref))
-    except BagError as err:
-        raise RecordingError(f"{path}: {err}") from None
+    except BagError as err:  # its message names the file or directory at fault
+        raise RecordingError(str(err)) from None
     if not tables:
         raise RecordingError(f"{path}: no messages on {accel}")
     tables.sort(key=lambda t: t[0])

@@ -40,8 +40,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--polygon-orders", metavar="N,N,...",
-        help="wheel polygon orders to look for (default: 1,2,3 when the recording gives an "
-        "axle speed, as rotor-sim's do; none otherwise)")
+        help="wheel polygon orders to look for, or none (default: 1-3 and 18-24 when the "
+        "recording gives an axle speed, as rotor-sim's do; none otherwise)")
     parser.add_argument(
         "--bearing-channel", metavar="NAME|N",
         help="channel the bearings are judged on, the one along their load: a name the file "
@@ -133,10 +133,13 @@ def parse_channel(text: str, names: tuple[str, ...] | None, channels: int) -> in
 
 
 def parse_orders(text: str) -> tuple[int, ...]:
-    """``N,N,...`` → polygon orders."""
+    """``N,N,...`` → polygon orders; ``none`` → none."""
+    if text.strip().lower() == "none":
+        return ()
     items = [t.strip() for t in text.split(",")]
     if not items or not all(t.isdigit() and int(t) > 0 for t in items):
-        raise UsageError(f"--polygon-orders {text!r}: expected N,N,... (whole numbers > 0)")
+        raise UsageError(f"--polygon-orders {text!r}: expected N,N,... (whole numbers > 0) "
+                         "or none")
     return tuple(int(t) for t in items)
 
 
@@ -151,8 +154,12 @@ def _report(findings: list[Finding], path: Path, fs: float, shaft_hz: float) -> 
         )
     detected = [f.component for f in findings if f.detected]
     unjudged = [f.component for f in findings if not f.judged]
-    lines.append("verdict: " + (", ".join(detected) if detected else "healthy (nothing detected)")
-                 + (f"; not judged: {', '.join(unjudged)}" if unjudged else ""))
+    if len(unjudged) == len(findings):
+        lines.append("verdict: none (no component could be judged)")
+    else:
+        lines.append("verdict: " + (", ".join(detected) if detected else
+                                    "healthy (nothing detected)")
+                     + (f"; not judged: {', '.join(unjudged)}" if unjudged else ""))
     return "\n".join(lines)
 
 

@@ -187,7 +187,12 @@ def effective_orders(noise: np.ndarray) -> np.ndarray:
     share outweighs the rest, as the rail's band at pinion orders 4-6 does at low speed
     (a review: with k assumed, a family over such orders alarmed 25 of 250 noise windows at
     a 1e-2 false-alarm rate). Shape (channels, 1) for noise shares (channels, k); k where a
-    channel holds no noise at all.
+    channel holds no noise at all. It matches two moments, not the far tail, which a few
+    dominant orders make heavier: a second review measured 1.2 / 1.7 / 2.5 x the nominal
+    rate at 1e-2 / 1e-3 / 1e-4 on the test's shares, and 7-14 x at the 1e-6 a family is
+    judged at by default on rail-shaped noise; the 11 dB floor (``sideband_detect_db``)
+    stands over that quantile at the defaults. An exact tail (hypoexponential, Imhof) is
+    the mend if the floor is lowered.
     """
     total = noise.sum(axis=-1, keepdims=True)
     squares = (noise**2).sum(axis=-1, keepdims=True)

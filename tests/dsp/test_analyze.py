@@ -147,6 +147,8 @@ def test_a_wheelsets_recording_is_checked_for_polygons_by_default(tmp_path, caps
     assert main(["analyze", str(path), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["verdict"] == ["wheel_polygon"]
+    assert main(["analyze", str(path), "--json", "--polygon-orders", "none"]) == 0
+    assert json.loads(capsys.readouterr().out)["verdict"] == []
     shaft = tmp_path / "shaft.npz"
     np.savez(shaft, accel=x[:, None], fs_hz=fs, shaft_hz=axle_hz, pinion_teeth=14, gear_teeth=63)
     assert main(["analyze", str(shaft), "--json"]) == 0
@@ -166,7 +168,9 @@ def test_a_record_too_short_to_judge_is_not_called_healthy(tmp_path, capsys):
     assert set(json.loads(captured.out)["not_judged"]) >= {"gear", "bearing_cage"}
     assert "no component could be judged" in captured.err
     assert main(args) == 1
-    assert "unresolved: needs 4 pinion turns" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "unresolved: needs 4 pinion turns" in out
+    assert "verdict: none (no component could be judged)" in out and "healthy" not in out
 
 
 def test_a_rate_that_overrides_the_files_is_warned_about(cwru_dir, capsys):
@@ -191,7 +195,8 @@ def test_a_damaged_wav_says_what_is_wrong(tmp_path, capsys, name, content, messa
 def test_a_directory_that_is_no_bag_is_named_so(tmp_path, capsys):
     (tmp_path / "notes.txt").write_text("not a bag")
     assert main(["analyze", str(tmp_path)]) == 1
-    assert "not a bag (no metadata.yaml, no .mcap file)" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert f"error: {tmp_path}: not a bag (no metadata.yaml, no .mcap file)" in err
 
 
 def test_contact_angle_is_checked_in_the_degrees_it_is_given_in(cwru_dir, capsys):
