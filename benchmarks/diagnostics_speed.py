@@ -3,8 +3,9 @@
 Run: .venv/bin/python benchmarks/diagnostics_speed.py [--windows N]
 
 Uses the seed paper's axle box: NJ2232 bearing (17 rollers, d = 34 mm, D = 225 mm; DESIGN.md
-§6) on the axle at 5.926 Hz, gear 14/63, polygon orders 1-3 and 20-24, and the live path
-(`Diagnoser.update`, with its running average), on noise with an outer-race impulse train.
+§6) on the axle at 5.926 Hz, gear 14/63, the wheelset's polygon orders (1-3, 18-24), and the
+live path (`Diagnoser.update`, with its running average), on noise with an outer-race
+impulse train.
 """
 
 import argparse
@@ -13,7 +14,7 @@ import time
 import numpy as np
 
 from rotor_sim.dsp.diagnose import Diagnoser
-from rotor_sim.dsp.findings import DiagnosisConfig, GearMesh
+from rotor_sim.dsp.findings import WHEEL_POLYGON_ORDERS, DiagnosisConfig, GearMesh
 from rotor_sim.dsp.indicators import indicators
 from rotor_sim.model.kinematics import BearingGeometry, bearing_frequencies
 
@@ -43,7 +44,7 @@ def main() -> None:
     config = DiagnosisConfig(
         bearing=geometry,
         gear=GearMesh(14, 63),
-        polygon_orders=(1, 2, 3, 20, 21, 22, 23, 24),
+        polygon_orders=WHEEL_POLYGON_ORDERS,
     )
     rng = np.random.default_rng(0)
     windows = [window(rng, bearing_frequencies(geometry, AXLE_HZ).bpfo) for _ in range(5)]
