@@ -80,7 +80,7 @@ def parse_bearing(text: str) -> BearingGeometry:
     if missing:
         raise UsageError(f"--bearing {text!r}: missing {', '.join(missing)}; form {BEARING_FORM}")
     rollers = pairs["rollers"]
-    if not rollers.isdigit():
+    if not rollers.isdecimal():
         raise UsageError(f"--bearing rollers={rollers!r}: expected a whole number >= 3")
     angle = pairs.get("contact_angle", "0")
     try:
@@ -110,7 +110,7 @@ def parse_gear(text: str) -> GearMesh:
         key.strip() != "teeth"
         or not sep
         or len(teeth) != 2
-        or not all(t.strip().isdigit() and int(t) > 0 for t in teeth)
+        or not all(t.strip().isdecimal() and int(t) > 0 for t in teeth)
     ):
         raise UsageError(f"--gear {text!r}: expected {GEAR_FORM} (whole numbers > 0)")
     return GearMesh(int(teeth[0]), int(teeth[1]))
@@ -137,7 +137,7 @@ def parse_orders(text: str) -> tuple[int, ...]:
     if text.strip().lower() == "none":
         return ()
     items = [t.strip() for t in text.split(",")]
-    if not items or not all(t.isdigit() and int(t) > 0 for t in items):
+    if not items or not all(t.isdecimal() and int(t) > 0 for t in items):
         raise UsageError(f"--polygon-orders {text!r}: expected N,N,... (whole numbers > 0) "
                          "or none")
     return tuple(int(t) for t in items)

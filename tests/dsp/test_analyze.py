@@ -58,6 +58,11 @@ def test_csv_with_options_and_gear(tmp_path, capsys):
         (["--fs", "fast"], "--fs"),
         (["--shaft-hz", "-3"], "--shaft-hz"),
         (["--polygon-orders", "1,x"], "--polygon-orders"),
+        # isdigit() but not int(): a traceback once the general ValueError catch went
+        (["--bearing", "rollers=\u00b2,roller_diameter=0.01,pitch_diameter=0.04"], "--bearing"),
+        (["--gear", "teeth=\u00b2,63"], "--gear"),
+        (["--polygon-orders", "\u00b2"], "--polygon-orders"),
+        (["--bearing", BEARING.replace("contact_angle=0", "contact_angle=abc")], "--bearing"),
         (["--bearing-channel", "z"], "--bearing-channel"),
         (["--bearing-channel", "\u00b2"], "--bearing-channel"),  # isdigit() but not int()
         (["--bearing-channel", "1"], "--bearing-channel"),  # the record has one channel
