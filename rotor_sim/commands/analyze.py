@@ -246,6 +246,8 @@ def run(args: argparse.Namespace) -> int:
         recording = load_recording(args.path)
     except SignalError as err:
         return fail(1, str(err))
+    for warning in recording.warnings:
+        print(f"rotor-sim analyze: warning: {warning}", file=sys.stderr)
     for option, given, own, unit in (("--fs", fs, recording.fs, "Hz"),
                                       ("--shaft-hz", shaft, recording.shaft_hz, "Hz")):
         if given is not None and own is not None and abs(given - own) > 1e-3 * own:

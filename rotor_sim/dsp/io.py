@@ -24,6 +24,7 @@ Rates and speeds a format does not carry come from the caller (``rotor-sim analy
 """
 
 import math
+import warnings
 import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -57,6 +58,7 @@ class Recording:
             names it (``load_channel``; the bearing verdicts are judged there).
         wheelset: the shaft is a wheelset's axle (the file gives an axle speed:
             ``axle_speed_hz``, or a bag's axle joint), so wheel polygons apply.
+        warnings: what the reader found wrong but could read past (a truncated WAV).
         metadata: any other scalar fields of the file (label, load, ...).
     """
 
@@ -70,6 +72,7 @@ class Recording:
     channels: tuple[str, ...] | None = None
     load_channel: int | None = None
     wheelset: bool = False
+    warnings: tuple[str, ...] = ()
     metadata: dict = field(default_factory=dict)
 
 
@@ -223,7 +226,9 @@ def load_wav(path: Path) -> Recording:
     if head[:4] not in (b"RIFF", b"RIFX", b"RF64") or head[8:12] != b"WAVE":
         raise RecordingError(f"{path}: not a WAV file (no RIFF/WAVE header)")
     try:
-        fs, data = wavfile.read(path)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", wavfile.WavFileWarning)
+            fs, data = wavfile.read(path)
     except (ValueError, EOFError) as err:
         raise RecordingError(f"{path}: not a readable WAV file ({err})") from None
     except Exception:  # scipy's parser fails on damaged chunks in other ways too
@@ -234,7 +239,9 @@ def load_wav(path: Path) -> Recording:
         data = (data.astype(np.float64) - (info.max + 1 + info.min) / 2) / (
             (info.max + 1 - info.min) / 2
         )
-    return Recording(path=path, signal=checked_signal(path, data), fs=float(fs))
+    return Recording(path=path, signal=checked_signal(path, data), fs=float(fs),
+                     warnings=tuple(f"{path}: {w.message}" for w in caught
+                                    if issubclass(w.category, wavfile.WavFileWarning)))
 
 
 def _load_bag(path: Path) -> "Recording":

@@ -216,3 +216,21 @@ def test_an_unknown_option_gets_the_subcommands_usage(cwru_dir, capsys):
     assert stop.value.code == 2
     err = capsys.readouterr().err
     assert "usage: rotor-sim analyze" in err and "unrecognized arguments: --jsn" in err
+
+
+def test_a_truncated_wav_is_analysed_with_a_warning(tmp_path, capsys):
+    # Its data chunk promises twice the bytes the file holds: what is there is read (as
+    # scipy does), and the user is told in one line, not by a raw WavFileWarning.
+    import io
+
+    from scipy.io import wavfile
+
+    buffer = io.BytesIO()
+    noise = np.random.default_rng(5).standard_normal(2 * 12000)
+    wavfile.write(buffer, 12000, (1000 * noise).astype(np.int16))
+    path = tmp_path / "cut.wav"
+    path.write_bytes(buffer.getvalue()[: len(buffer.getvalue()) // 2])
+    assert main(["analyze", str(path), "--shaft-hz", "29.95", "--bearing", BEARING]) == 0
+    err = capsys.readouterr().err
+    assert "warning: " in err and "cut.wav: Reached EOF prematurely" in err
+    assert "WavFileWarning" not in err and "wavfile.read" not in err
