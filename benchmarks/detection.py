@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rotor_sim.commands.simulate import make_simulation
-from rotor_sim.dsp.detectability import matched_filter_deflection, required_deflection
+from rotor_sim.dsp.detectability import deflection_spectrum, required_deflection
 from rotor_sim.dsp.diagnose import analyse_tracked
 from rotor_sim.dsp.findings import (
     GEAR,
@@ -168,16 +168,22 @@ def fault_free_windows(scenario: str, speed_kmh: float, seed: int | None, window
     )
 
 
+def fault_deflection(case: Case, accel: np.ndarray, window_s: float,
+                     records: int = BOUND_RECORDS) -> np.ndarray:
+    """Each rfft bin's matched-filter d² for the fault's response, (channels, bins): the
+    window less the same engine's without faults and with the same seed, against the
+    spectrum of that run and ``records`` − 1 more (:func:`fault_free_windows`)."""
+    backgrounds = fault_free_windows(case.scenario, case.speed_kmh, case.seed, window_s,
+                                     records)
+    return deflection_spectrum(accel - backgrounds[0], backgrounds)
+
+
 def bound_db(case: Case, accel: np.ndarray, window_s: float,
              records: int = BOUND_RECORDS) -> float:
     """How far a detector that knows the fault's response could get: its matched-filter d²
-    (dB, summed over the channels, their noise taken as independent). The response is the
-    window less the same engine's without faults and with the same seed; the background's
-    spectrum comes from that run and ``records`` − 1 more (:func:`fault_free_windows`)."""
-    backgrounds = fault_free_windows(case.scenario, case.speed_kmh, case.seed, window_s,
-                                     records)
-    d2 = matched_filter_deflection(accel - backgrounds[0], backgrounds)
-    return float(10.0 * np.log10(d2.sum()))
+    (dB, summed over frequency and the channels, their noise taken as independent;
+    :func:`fault_deflection`)."""
+    return float(10.0 * np.log10(fault_deflection(case, accel, window_s, records).sum()))
 
 
 def run_case(case: Case, window_s: float = 2.0, detect_db: float | None = None,

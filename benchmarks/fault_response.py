@@ -16,15 +16,8 @@ import argparse
 import itertools
 
 import numpy as np
-from detection import (
-    BOUND_RECORDS,
-    Case,
-    fault_free_windows,
-    scaled_simulation,
-    window,
-)
+from detection import Case, fault_deflection, scaled_simulation, window
 
-from rotor_sim.dsp.detectability import deflection_spectrum
 from rotor_sim.model.channels import ACCEL_CHANNELS
 
 BAND_EDGES_HZ = (0, 20, 50, 100, 200, 500, 1000, 2000, 4000, 8000, 12800)
@@ -43,12 +36,10 @@ def report(case: Case, window_s: float, top: int) -> str:
     """The case's d² in dB (total, per channel), per band and channel, and its ``top`` bins."""
     sim = scaled_simulation(case)
     block = window(sim, window_s)
-    backgrounds = fault_free_windows(case.scenario, case.speed_kmh, case.seed, window_s,
-                                     BOUND_RECORDS)
-    d2 = deflection_spectrum(block.accel - backgrounds[0], backgrounds)
+    d2 = fault_deflection(case, block.accel, window_s)
     freqs = np.fft.rfftfreq(block.accel.shape[0], 1.0 / sim.fs_out)
     axle_hz = float(np.mean(block.axle_speed_hz))
-    pinion_hz = axle_hz * sim.mesh.gear.teeth / sim.mesh.pinion.teeth
+    pinion_hz = axle_hz / sim.axle_ratio
     with np.errstate(divide="ignore"):
         per_channel = " / ".join(f"{10 * np.log10(v):.1f}" for v in d2.sum(axis=-1))
         lines = [
