@@ -114,8 +114,9 @@ def load_bag(path: Path) -> Recording:
                             joints.append((stamp, rate / (2 * math.pi)))
                 else:
                     pulses.append(sample_table.stamp_to_seconds(msg.time_ref))
-    except BagError as err:  # its message names the file or directory at fault
-        raise RecordingError(str(err)) from None
+    except BagError as err:  # named once: most name the file or directory at fault already
+        message = str(err)
+        raise RecordingError(message if str(path) in message else f"{path}: {message}") from None
     if not tables:
         raise RecordingError(f"{path}: no messages on {accel}")
     tables.sort(key=lambda t: t[0])
