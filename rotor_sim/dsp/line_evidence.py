@@ -86,10 +86,10 @@ def comb_evidence(
         harmonics: how many harmonics (1 = the fundamental alone).
         every_harmonic: the comb's margin is its weakest harmonic's, not the median's: for an
             outer race defect (see :func:`~rotor_sim.dsp.bearing_findings.bearing_findings`).
-            Each harmonic h is then the
-            largest bin within ±⌈h/2⌉ of h times the line found (rounding the fundamental to
-            its bin puts it up to h/2 bins off), a flank of a line smeared past the window
-            included; a noise valley counts as such, not as no evidence.
+            Each harmonic h is then the largest bin within ±⌈h/2⌉ of h times the line found
+            (rounding the fundamental to its bin puts it up to h/2 bins off), a flank of a
+            line smeared past the window included; a noise valley counts as such, not as no
+            evidence.
 
     Returns:
         ``(line_hz, margin_db, harmonic_db)``: the line found, shape (...); the median (or
