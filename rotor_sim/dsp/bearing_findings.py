@@ -64,12 +64,14 @@ class EnvelopeBank:
 
     Attributes:
         df: bin spacing, Hz.
-        power: SES power, shape (channels, entries, bins), Welch-averaged (float32).
-        mean_square: the squared envelope's mean (its 0 Hz line), (channels, entries),
+        power: SES power, shape (rows, entries, bins), Welch-averaged (float32): a row per
+            channel the bearings are judged on.
+        mean_square: the squared envelope's mean (its 0 Hz line), (rows, entries),
             Welch-averaged: u², or without a unit after CPW, as ``power``'s root.
         bands: (low, high) Hz of each entry.
         methods: ``cpw`` or ``sync`` for each entry.
         averages: independent averages behind each bin (see :func:`effective_averages`).
+        channels: the window's channel of each row.
     """
 
     df: float
@@ -78,6 +80,7 @@ class EnvelopeBank:
     bands: tuple[tuple[float, float], ...]
     methods: tuple[str, ...]
     averages: float
+    channels: tuple[int, ...]
 
 
 def band_counts(max_level: int) -> list[int]:
@@ -124,11 +127,13 @@ def envelope_bank(
     preprocessing: tuple[str, ...] = ("cpw",),
     bands: tuple[tuple[float, float], ...] | None = None,
     lines_cut: np.ndarray | None = None,
+    channels: tuple[int, ...] | None = None,
 ) -> EnvelopeBank:
     """SES of a window in the band bank, after each pre-processing.
 
     Args:
-        spectrum: rfft of the window's segments, shape (channels, segments, n // 2 + 1).
+        spectrum: rfft of the segments of the channels the bearings are judged on, shape
+            (rows, segments, n // 2 + 1).
         n: samples per segment.
         fs: sample rate, Hz.
         fmax: highest envelope frequency needed, Hz; bands narrower than this are left out,
@@ -140,6 +145,7 @@ def envelope_bank(
         bands: explicit (low, high) bands in Hz instead of the tree (e.g. a kurtogram's).
         lines_cut: ``spectrum`` with the window's discrete lines cut first, which ``cpw``
             whitens instead (:func:`prepare_spectra`).
+        channels: the window's channel of each row (default: 0, 1, ...).
     """
     n_out = int(np.ceil(fmax * n / fs)) + 1
     prepared = prepare_spectra(spectrum, n, fs, shafts_hz, preprocessing, lines_cut)
@@ -184,6 +190,7 @@ def envelope_bank(
         bands=tuple(names),
         methods=tuple(methods),
         averages=effective_averages(spectrum.shape[-2]),
+        channels=tuple(range(spectrum.shape[0])) if channels is None else tuple(channels),
     )
 
 
@@ -303,10 +310,8 @@ def bearing_findings(bank: EnvelopeBank, config: DiagnosisConfig, shaft_hz: floa
     detect_db, fundamental_db = thresholds_db(config, bank.averages)
     usable = np.stack([e[2][..., 0] >= fundamental_db for e in evidence.values()])
     margins = np.stack([e[1] for e in evidence.values()])
-    judged = np.ones(margins.shape[1], dtype=bool)
-    if config.bearing_channels is not None:
-        judged[:] = False
-        judged[list(config.bearing_channels)] = True
+    judged = np.array([config.bearing_channels is None or c in config.bearing_channels
+                       for c in bank.channels])
     usable &= judged[None, :, None]
     scores = np.where(usable, margins, -np.inf)
     if not np.isfinite(scores).any():
@@ -330,7 +335,7 @@ def bearing_findings(bank: EnvelopeBank, config: DiagnosisConfig, shaft_hz: floa
                 sidebands_db=tuple(float(m) for m in sidebands[ch, entry]),
                 band_hz=bank.bands[entry],
                 method=bank.methods[entry],
-                channel=int(ch),
+                channel=bank.channels[ch],
                 sideband_hz=modulation.get(component),
             )
         )

@@ -41,10 +41,7 @@ from rotor_sim.dsp.line_evidence import MIN_LINE_BINS
 from rotor_sim.dsp.order_tracking import angular_resample
 from rotor_sim.dsp.prewhiten import remove_discrete_lines
 from rotor_sim.dsp.signals import as_channels, check_rate, segments
-from rotor_sim.dsp.synchronous import (
-    gear_finding,
-    polygon_finding,
-)
+from rotor_sim.dsp.synchronous import ShaftRecords, gear_finding, polygon_finding
 from rotor_sim.model.kinematics import (
     COMPONENTS,
 )
@@ -111,8 +108,9 @@ class Analysis:
                     )
                     if band == f.band_hz and method == f.method
                 )
-                power = self.bank.power[f.channel, entry]
-                relative = np.sqrt(power) / self.bank.mean_square[f.channel, entry]
+                row = self.bank.channels.index(f.channel)
+                power = self.bank.power[row, entry]
+                relative = np.sqrt(power) / self.bank.mean_square[row, entry]
                 return np.arange(power.size) * self.bank.df, relative, f
         return None
 
@@ -180,21 +178,26 @@ def analyse(
     findings: list[Finding] = []
     bank = None
     if config.bearing is not None:
+        # The bank holds the channels the bearings are judged on only (the live node's
+        # one load channel: a third of the work).
+        rows = config.bearing_channels
+        judged = chans if rows is None else chans[list(rows)]
         fmax = envelope_fmax(config, shaft_hz)
         bands = None
         if config.band_selection == "kurtogram":
-            bands = kurtogram_bands(chans, fs, fmax, config.max_level)
+            bands = kurtogram_bands(chans, fs, fmax, config.max_level)  # every channel's
         lines_cut = None
         # With the segment as long as the window, CPW sets each bin's magnitude to one
         # whether its line was cut or not: nothing to do (the live node's 1 s windows).
         if config.line_removal_db is not None and "cpw" in config.preprocessing \
                 and n < chans.shape[-1]:
             random_part = segments(
-                remove_discrete_lines(chans, config.line_removal_db).astype(np.float32), n)
+                remove_discrete_lines(judged, config.line_removal_db).astype(np.float32), n)
             lines_cut = sfft.rfft(random_part - random_part.mean(axis=-1, keepdims=True),
                                   axis=-1)
-        bank = envelope_bank(spectrum, n, fs, fmax, shafts, config.max_level,
-                             config.preprocessing, bands, lines_cut)
+        bank = envelope_bank(spectrum if rows is None else spectrum[list(rows)], n, fs, fmax,
+                             shafts, config.max_level, config.preprocessing, bands, lines_cut,
+                             rows)
         if average is not None:
             power, windows = average("bank", bank.power, shaft_hz)
             bank = replace(bank, power=power, averages=effective_averages(segs.shape[-2], windows))
@@ -203,8 +206,9 @@ def analyse(
     if average is not None:
         power, _ = average("spectrum", power, shaft_hz)
     df = fs / n
+    records = ShaftRecords(chans, fs)
     if config.polygon_orders:
-        findings.append(polygon_finding(chans, fs, shaft_hz, config, average))
+        findings.append(polygon_finding(records, shaft_hz, config, average))
     if config.gear is not None:
         # An inner-race defect and a wheel polygon turn with the axle: both load the mesh
         # once per axle turn or N times, which puts axle-locked sidebands around it. With
@@ -215,7 +219,7 @@ def analyse(
         if axle_found:
             gear_shafts = gear_shafts[:1]
         findings.append(
-            gear_finding(chans, fs, power, df, frequencies[GEAR], gear_shafts, config, average)
+            gear_finding(records, power, df, frequencies[GEAR], gear_shafts, config, average)
         )
     order = {c: i for i, c in enumerate(COMPONENTS)}
     findings.sort(key=lambda f: order[f.component])

@@ -6,6 +6,8 @@ take the analytic signal. The SES (Randall & Antoni, MSSP 25 (2011), §3.3) is t
 however high the resonance it excites.
 """
 
+import functools
+
 import numpy as np
 from scipy import fft as sfft
 
@@ -124,11 +126,19 @@ def ses_power(band_spectra: np.ndarray, n: int, n_out: int) -> tuple[np.ndarray,
     squared = analytic.real**2 + analytic.imag**2
     mean = squared.mean(axis=-1, keepdims=True)
     squared -= mean
-    window = np.hanning(length).astype(squared.dtype)
+    window, window_sum = _hann(length, squared.dtype.str)
     lines = sfft.rfft(squared * window, axis=-1)[..., :n_out]
     envelope_scale = (2.0 * length / n) ** 2
-    scale = envelope_scale * 2.0 / window.sum()
+    scale = envelope_scale * 2.0 / window_sum
     return (lines.real**2 + lines.imag**2) * scale**2, mean[..., 0] * envelope_scale
+
+
+@functools.lru_cache(maxsize=64)
+def _hann(length: int, dtype: str) -> tuple[np.ndarray, float]:
+    """``np.hanning(length)`` in ``dtype`` (read-only) and its sum, made once per length."""
+    window = np.hanning(length).astype(dtype)
+    window.flags.writeable = False
+    return window, window.sum()
 
 
 def amplitude_spectrum(

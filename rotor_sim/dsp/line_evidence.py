@@ -36,10 +36,13 @@ def _median_floors(flat: np.ndarray, centre: np.ndarray, exclude: int,
     offsets = np.concatenate((-side[::-1], side))
     beyond = np.abs(offsets) > half[:, None]  # (k, columns): padding
     dtype = flat.dtype if np.issubdtype(flat.dtype, np.floating) else np.float64
-    fill = np.where(beyond, np.where(offsets < 0, -np.inf, np.inf), 0.0).astype(dtype)
-    index = np.clip(centre[..., None] + offsets, 0, n_bins - 1)
-    values = flat[np.arange(flat.shape[0])[:, None, None], index]
-    floor = np.median(np.where(beyond, fill, values), axis=-1)  # in the spectrum's dtype
+    fill = np.where(offsets < 0, -np.inf, np.inf).astype(dtype)
+    index = np.minimum(np.maximum(centre[..., None] + offsets, 0), n_bins - 1)
+    values = np.where(beyond, fill, flat[np.arange(flat.shape[0])[:, None, None], index])
+    # np.median of an even count, without its overhead: the mean of the two middle values
+    middle = offsets.size // 2
+    pair = np.partition(values, (middle - 1, middle), axis=-1)[..., middle - 1 : middle + 1]
+    floor = pair.mean(axis=-1)  # in the spectrum's dtype, as np.median
     inside = (centre - half >= 1) & (centre + half < n_bins)
     return floor.astype(np.float64), inside
 
@@ -77,12 +80,12 @@ def line_margins(
     inside = (search.min(axis=-1) >= 0) & (search.max(axis=-1) < n_bins)
     floor, floor_inside = _median_floors(flat, centre, exclude)
     inside &= floor_inside
-    values = flat[rows, np.clip(search, 0, n_bins - 1)]
+    values = flat[rows, np.minimum(np.maximum(search, 0), n_bins - 1)]
     core = values[..., 1:-1]
     peaks = (core >= values[..., :-2]) & (core >= values[..., 2:])
     candidates = np.where(peaks | (not require_peak), core, -1.0)
     best = np.argmax(candidates, axis=-1)
-    peak = np.take_along_axis(candidates, best[..., None], axis=-1)[..., 0]
+    peak = candidates.max(axis=-1)
     with np.errstate(divide="ignore", invalid="ignore"):
         margin = 10.0 * np.log10(peak / floor)
     margin = np.where(inside & (peak > 0) & np.isfinite(margin), margin, -np.inf)

@@ -38,7 +38,9 @@ def shaft_angle(
     if shaft_hz is not None:
         speed = np.asarray(shaft_hz, dtype=float)
         if speed.ndim == 0:
-            speed = np.full(n, float(speed))
+            if not (np.isfinite(speed) and speed > 0.0):
+                raise SignalError("shaft_hz must be finite and positive at every sample")
+            return np.arange(n) * (float(speed) / fs)
         if speed.shape != (n,):
             raise SignalError(f"shaft_hz has shape {speed.shape}: needs a scalar or ({n},)")
         if not np.all(np.isfinite(speed)) or np.any(speed <= 0.0):
@@ -85,7 +87,8 @@ def angular_resample(
     fs = check_rate(fs)
     n = arr.shape[-1]
     angle = shaft_angle(fs, n, shaft_hz, tacho_times)
-    if np.any(np.diff(angle) <= 0.0):
+    constant = shaft_hz is not None and np.ndim(shaft_hz) == 0  # increasing by construction
+    if not constant and np.any(np.diff(angle) <= 0.0):
         raise SignalError("shaft angle is not increasing: the speed must stay positive")
     revolutions = angle[-1]
     mean_hz = revolutions * fs / (n - 1)
@@ -93,7 +96,9 @@ def angular_resample(
         samples_per_rev = max(round(fs / mean_hz), 2)
     grid = np.arange(int(np.floor(revolutions * samples_per_rev)) + 1) / samples_per_rev
     flat = arr.reshape(-1, n)
-    resampled = np.stack([np.interp(grid, angle, row) for row in flat])
+    resampled = np.empty((flat.shape[0], grid.size))
+    for row, out in zip(flat, resampled, strict=True):
+        out[:] = np.interp(grid, angle, row)
     return resampled.reshape((*arr.shape[:-1], grid.size)), int(samples_per_rev), float(mean_hz)
 
 

@@ -11,6 +11,7 @@ the non-synchronous part at the same order (random rail irregularity and the res
 excites average out; a polygon, a shape of the wheel, does not).
 """
 
+import functools
 from collections.abc import Callable
 from typing import NamedTuple
 
@@ -124,8 +125,48 @@ def periodic_tukey(n: int, fraction: float) -> np.ndarray:
     return window
 
 
+class ShaftRecords:
+    """A window resampled at equal angles of each shaft asked about, once per shaft (the
+    polygon and the axle gear share the axle's).
+
+    Attributes:
+        chans: the window, (channels, samples).
+        fs: its sample rate, Hz (or samples per turn).
+    """
+
+    def __init__(self, chans: np.ndarray, fs: float) -> None:
+        self.chans = chans
+        self.fs = fs
+        self._turns: dict[float, tuple[np.ndarray, int]] = {}
+
+    def turns(self, shaft_hz: float) -> float:
+        """How many turns of the shaft at ``shaft_hz`` Hz the window holds."""
+        return self.chans.shape[-1] / self.fs * shaft_hz
+
+    def whole_turns(self, shaft_hz: float) -> tuple[np.ndarray, int]:
+        """The window at :func:`fast_angular_rate` samples per turn of the shaft
+        (:func:`rotor_sim.dsp.order_tracking.angular_resample`), cut to whole turns:
+        (channels, turns x rate), and the number of turns."""
+        if shaft_hz not in self._turns:
+            resampled, per_rev, _ = angular_resample(
+                self.chans, self.fs, shaft_hz,
+                samples_per_rev=fast_angular_rate(self.fs, shaft_hz))
+            revs = resampled.shape[-1] // per_rev
+            self._turns[shaft_hz] = (resampled[..., : revs * per_rev], revs)
+        return self._turns[shaft_hz]
+
+
+@functools.lru_cache(maxsize=16)
+def _taper(n: int) -> tuple[np.ndarray, float]:
+    """The record taper of :func:`synchronous_orders` for ``n`` samples (read-only) and its
+    mean, made once per length."""
+    window = periodic_tukey(n, TAPER_FRACTION)
+    window.flags.writeable = False
+    return window, float(window.mean())
+
+
 def synchronous_orders(
-    chans: np.ndarray, fs: float, shaft_hz: float, orders: np.ndarray, taper: bool = False
+    records: ShaftRecords, shaft_hz: float, orders: np.ndarray, taper: bool = False
 ) -> tuple[np.ndarray, np.ndarray, int] | None:
     """Energy at given shaft orders in the time-synchronous average, and the noise's share.
 
@@ -156,8 +197,7 @@ def synchronous_orders(
     1.15 bins from pinion order 8 in 1 s at 146 km/h, then alarmed the gear).
 
     Args:
-        chans: window, (channels, samples).
-        fs: sample rate, Hz (or samples per turn).
+        records: the window (:class:`ShaftRecords`).
         shaft_hz: the shaft's speed, Hz.
         orders: whole shaft orders (cycles per turn), shape (k,).
         taper: taper the record's ends (see above).
@@ -168,29 +208,26 @@ def synchronous_orders(
         behind each share; None below MIN_REVOLUTIONS turns or when an order is not
         between 1 and :func:`order_limit` (callers keep their orders inside).
     """
-    resampled, per_rev, _ = angular_resample(chans, fs, shaft_hz,
-                                             samples_per_rev=fast_angular_rate(fs, shaft_hz))
-    revs = resampled.shape[-1] // per_rev
+    whole, revs = records.whole_turns(shaft_hz)
     if (revs < MIN_REVOLUTIONS or orders.size == 0 or orders.min() < 1
-            or orders.max() >= order_limit(fs, shaft_hz)):
+            or orders.max() >= order_limit(records.fs, shaft_hz)):
         return None
-    whole = resampled[..., : revs * per_rev]
     gain = 1.0
     if taper:
-        window = periodic_tukey(whole.shape[-1], TAPER_FRACTION)
+        window, gain = _taper(whole.shape[-1])
         whole = whole * window
-        gain = float(window.mean())
-    power = np.abs(sfft.rfft(whole, axis=-1)) ** 2 / (revs * gain) ** 2
+    spectrum = sfft.rfft(whole, axis=-1)
     offsets = np.arange(-min((revs - 1) // 2, NOISE_SPAN_BINS),
                         min(revs // 2, NOISE_SPAN_BINS) + 1)
     offsets = offsets[offsets != 0]
-    signal = power[..., orders * revs]
-    noise = power[..., orders[:, None] * revs + offsets].mean(axis=-1)
-    return signal, noise, int(offsets.size)
+    # each order's own bin first, then its noise bins
+    bins = spectrum[..., orders[:, None] * revs + np.concatenate(([0], offsets))]
+    power = (bins.real**2 + bins.imag**2) / (revs * gain) ** 2
+    return power[..., 0], power[..., 1:].mean(axis=-1), int(offsets.size)
 
 
 def synchronous_sideband_energy(
-    chans: np.ndarray, fs: float, shaft_hz: float, teeth: int, config: DiagnosisConfig
+    records: ShaftRecords, shaft_hz: float, teeth: int, config: DiagnosisConfig
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int] | None:
     """Energy of a gear's mesh sideband orders in its time-synchronous average, and of noise.
 
@@ -207,8 +244,8 @@ def synchronous_sideband_energy(
         and the bins behind each share; None when the window holds fewer than
         MIN_REVOLUTIONS turns or no order fits.
     """
-    orders = sideband_orders(teeth, config, order_limit(fs, shaft_hz))
-    energy = synchronous_orders(chans, fs, shaft_hz, orders, taper=True)
+    orders = sideband_orders(teeth, config, order_limit(records.fs, shaft_hz))
+    energy = synchronous_orders(records, shaft_hz, orders, taper=True)
     if energy is None:
         return None
     signal, noise, noise_bins = energy
@@ -269,8 +306,7 @@ class _SidebandTest(NamedTuple):
 
 
 def gear_finding(
-    chans: np.ndarray,
-    fs: float,
+    records: ShaftRecords,
     spectrum_power: np.ndarray,
     df: float,
     mesh_hz: float,
@@ -307,8 +343,8 @@ def gear_finding(
     i) 7.2 and 9.5 dB; all under the floor and the F quantile.
 
     Args:
-        chans: window, (channels, samples).
-        fs: sample rate, Hz (or samples per axle turn after order tracking).
+        records: the window (:class:`ShaftRecords`; its rate in samples per axle turn after
+            order tracking).
         spectrum_power: power spectra (channels, bins), ``df`` Hz apart; the sidebands
             h·f_m ± k·f_shaft of the gear found are reported from them.
         df: bin spacing, Hz.
@@ -321,7 +357,7 @@ def gear_finding(
     axle_teeth = config.gear.gear_teeth
     tests: list[_SidebandTest] = []
     for shaft_hz, teeth in shafts:
-        energy = synchronous_sideband_energy(chans, fs, shaft_hz, teeth, config)
+        energy = synchronous_sideband_energy(records, shaft_hz, teeth, config)
         if energy is None:
             continue
         signal, noise, orders, noise_bins = energy
@@ -340,7 +376,7 @@ def gear_finding(
             tests.append(_SidebandTest(_ratio_db(signal[:, own], noise[:, own]), 1, noise_dof,
                                        shaft_hz, orders[own]))
     if not tests:
-        turns = chans.shape[-1] / fs * max(hz for hz, _ in shafts)
+        turns = records.turns(max(hz for hz, _ in shafts))
         return unresolved(GEAR, mesh_hz, f"{MIN_REVOLUTIONS} pinion turns, has {turns:.1f}"
                           if turns < MIN_REVOLUTIONS else "sideband orders below the angular "
                           "Nyquist at this rate and speed")
@@ -385,8 +421,7 @@ def gear_finding(
 
 
 def polygon_finding(
-    chans: np.ndarray,
-    fs: float,
+    records: ShaftRecords,
     axle_hz: float,
     config: DiagnosisConfig,
     average: Callable[[str, np.ndarray, float], tuple[np.ndarray, int]] | None = None,
@@ -415,16 +450,15 @@ def polygon_finding(
     (unbalance, mesh modulation): it is shown but not judged (-inf).
     """
     wanted = np.array(sorted(set(config.polygon_orders)), dtype=np.intp)
-    nyquist = order_limit(fs, axle_hz)
+    nyquist = order_limit(records.fs, axle_hz)
     orders = wanted[wanted < nyquist]
     if orders.size == 0:
         return unresolved(POLYGON, float(wanted.min() * axle_hz),
                            f"orders below {nyquist} at this rate and speed")
-    energy = synchronous_orders(chans, fs, axle_hz, orders)
+    energy = synchronous_orders(records, axle_hz, orders)
     if energy is None:
-        turns = chans.shape[-1] / fs * axle_hz
         return unresolved(POLYGON, float(orders.min() * axle_hz),
-                           f"{MIN_REVOLUTIONS} axle turns, has {turns:.1f}")
+                           f"{MIN_REVOLUTIONS} axle turns, has {records.turns(axle_hz):.1f}")
     signal, noise, noise_bins = energy
     windows = 1
     if average is not None:

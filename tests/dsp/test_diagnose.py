@@ -307,7 +307,7 @@ def test_a_cage_line_with_the_2xbsf_family_over_its_floor_is_the_rolling_element
     # the roller's (Randall & Antoni 2011, §2.2); without, it stays a cage line.
     df = 0.25
     power = rng.gamma(50.0, 1 / 50.0, size=(1, 1, 4000))  # 50 averages of noise, floor 1
-    bank = EnvelopeBank(df, power, np.ones((1, 1)), ((1000.0, 2000.0),), ("cpw",), 50.0)
+    bank = EnvelopeBank(df, power, np.ones((1, 1)), ((1000.0, 2000.0),), ("cpw",), 50.0, (0,))
     detect_db, fundamental_db = thresholds_db(config, bank.averages)
     f = bearing_frequencies(nj2232, SHAFT_HZ)
     for h in (1, 2, 3):  # the FTF comb
@@ -336,7 +336,7 @@ def test_outer_race_needs_every_harmonic_the_others_the_median(rng, nj2232, conf
                INNER: bearing_frequencies(nj2232, SHAFT_HZ).bpfi}[component]
     for h in (1, 2):
         power[0, 0, round(h * line_hz / df)] = 30.0  # 14.8 dB over the floor
-    bank = EnvelopeBank(df, power, np.ones((1, 1)), ((1000.0, 2000.0),), ("cpw",), 50.0)
+    bank = EnvelopeBank(df, power, np.ones((1, 1)), ((1000.0, 2000.0),), ("cpw",), 50.0, (0,))
     finding = next(f for f in bearing_findings(bank, config, SHAFT_HZ)
                    if f.component == component)
     assert finding.harmonics_db[0] == pytest.approx(14.8, abs=0.3)

@@ -9,6 +9,7 @@ from scipy.stats import f as fdist
 from rotor_sim.dsp.diagnose import analyse_tracked, diagnose
 from rotor_sim.dsp.findings import GEAR, POLYGON, DiagnosisConfig, GearMesh, verdict
 from rotor_sim.dsp.synchronous import (
+    ShaftRecords,
     effective_orders,
     fast_angular_rate,
     largest_prime_factor,
@@ -122,7 +123,7 @@ def test_synchronous_noise_share_ignores_strong_content_below_the_first_order(rn
     x = (rng.standard_normal((1, N)) + 30.0 * np.sin(2 * np.pi * 0.37 * shaft_hz * T)
          + 0.05 * np.sin(2 * np.pi * 40 * shaft_hz * T))
     orders = np.arange(5, 100)
-    signal, noise, noise_bins = synchronous_orders(x, FS, shaft_hz, orders)
+    signal, noise, noise_bins = synchronous_orders(ShaftRecords(x, FS), shaft_hz, orders)
     ratio = signal[0] / noise[0]
     assert noise_bins == 64  # the nearest 2 x 32 of the R - 1 = 79 within half an order
     assert np.mean(np.delete(ratio, 35)) == pytest.approx(1.0, abs=0.35)  # 94 orders: 3.4 σ
@@ -148,7 +149,8 @@ def test_tapered_synchronous_orders_keep_the_rail_band_out_of_high_orders(rng):
         x = (rng.standard_normal(N) + 300.0 * rail / rail.std()
              + 0.05 * np.sin(2 * np.pi * 40 * shaft_hz * T))
         for taper in (False, True):
-            s, n, _ = synchronous_orders(x[None], FS, shaft_hz, orders, taper=taper)
+            s, n, _ = synchronous_orders(ShaftRecords(x[None], FS), shaft_hz, orders,
+                                         taper=taper)
             excess[taper].append(10 * math.log10(np.delete(n[0], 20).mean() / 8.0))
             if taper:
                 assert 10 * math.log10(s[0, 20] / n[0, 20]) == pytest.approx(15.0, abs=3.0)
@@ -156,7 +158,8 @@ def test_tapered_synchronous_orders_keep_the_rail_band_out_of_high_orders(rng):
     assert np.mean(excess[False]) > 3.0
     # The taper's gain is divided out: the line alone keeps (a·P/2)² = 256 exactly.
     line = 0.05 * np.sin(2 * np.pi * 40 * shaft_hz * T)
-    alone = synchronous_orders(line[None], FS, shaft_hz, np.array([40]), taper=True)[0]
+    alone = synchronous_orders(ShaftRecords(line[None], FS), shaft_hz, np.array([40]),
+                               taper=True)[0]
     assert alone[0, 0] == pytest.approx((0.05 * 640 / 2) ** 2, rel=1e-3)
 
 
