@@ -288,25 +288,27 @@ def bearing_findings(bank: EnvelopeBank, config: DiagnosisConfig, shaft_hz: floa
     """
     frequencies = characteristic_frequencies(config, shaft_hz)
     modulation = {INNER: shaft_hz, ROLLING: frequencies[CAGE]}
-    evidence = {}
-    for component in BEARING_COMPONENTS:
-        if frequencies[component] / bank.df < MIN_LINE_BINS * (1 - 1e-9):
-            continue
-        line_hz, margin, per_h = comb_evidence(
-            bank.power, bank.df, frequencies[component], config.slip, config.harmonics,
-            every_harmonic=component == OUTER,
-        )
-        sidebands = np.zeros((*margin.shape, 0))
-        if component in modulation:
-            step = modulation[component] / bank.df
-            centres = line_hz[..., None] / bank.df + np.array([-step, step])
-            sidebands = line_margins(bank.power, centres, 1, exclude=2)[1]
-        evidence[component] = (line_hz, margin, per_h, sidebands)
-    findings = [
-        too_short(c, frequencies[c], bank.df) for c in BEARING_COMPONENTS if c not in evidence
-    ]
-    if not evidence:
+    resolved = [c for c in BEARING_COMPONENTS
+                if frequencies[c] / bank.df >= MIN_LINE_BINS * (1 - 1e-9)]
+    findings = [too_short(c, frequencies[c], bank.df)
+                for c in BEARING_COMPONENTS if c not in resolved]
+    if not resolved:
         return findings
+    # every comb in one pass: (rows, entries, component)
+    line_hz, margin, per_h = comb_evidence(
+        bank.power, bank.df, np.array([frequencies[c] for c in resolved]), config.slip,
+        config.harmonics, every_harmonic=np.array([c == OUTER for c in resolved]))
+    modulated = [i for i, c in enumerate(resolved) if c in modulation]
+    steps = np.array([modulation[resolved[i]] / bank.df for i in modulated])
+    centres = (line_hz[..., modulated, None] / bank.df
+               + steps[:, None] * np.array([-1.0, 1.0])).reshape(*line_hz.shape[:-1], -1)
+    sidebands = line_margins(bank.power, centres, 1, exclude=2)[1].reshape(
+        *line_hz.shape[:-1], len(modulated), 2) if modulated else None
+    evidence = {}
+    for i, component in enumerate(resolved):
+        side = sidebands[..., modulated.index(i), :] if i in modulated else \
+            np.zeros((*margin.shape[:-1], 0))
+        evidence[component] = (line_hz[..., i], margin[..., i], per_h[..., i, :], side)
     detect_db, fundamental_db = thresholds_db(config, bank.averages)
     usable = np.stack([e[2][..., 0] >= fundamental_db for e in evidence.values()])
     margins = np.stack([e[1] for e in evidence.values()])

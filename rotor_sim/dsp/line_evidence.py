@@ -10,7 +10,7 @@ import numpy as np
 MIN_LINE_BINS = 10
 
 
-def _median_floors(flat: np.ndarray, centre: np.ndarray, exclude: int,
+def _median_floors(flat: np.ndarray, centre: np.ndarray, exclude: np.ndarray,
                    min_half: int = 8) -> tuple[np.ndarray, np.ndarray]:
     """Median noise floor around each centre, and whether its bins all lie on the spectrum.
 
@@ -24,17 +24,19 @@ def _median_floors(flat: np.ndarray, centre: np.ndarray, exclude: int,
     Args:
         flat: spectra, (rows, bins).
         centre: bin indices, (rows, k).
-        exclude: bins either side of a centre kept out of its floor.
+        exclude: bins either side of each centre kept out of its floor, (k,).
         min_half: fewest bins on each side.
 
     Returns:
         ``(floor, inside)``, (rows, k): the floor (float64) and whether it fits.
     """
     n_bins = flat.shape[-1]
-    half = np.maximum((0.1 * centre.max(axis=0)).astype(np.intp), max(min_half, exclude + 4))
-    side = np.arange(exclude + 1, half.max() + 1)
+    half = np.maximum((0.1 * centre.max(axis=0)).astype(np.intp), np.maximum(min_half, exclude + 4))
+    side = np.arange(exclude.min() + 1, half.max() + 1)
     offsets = np.concatenate((-side[::-1], side))
-    beyond = np.abs(offsets) > half[:, None]  # (k, columns): padding
+    distance = np.abs(offsets)
+    # (k, columns): padding, symmetric about each centre
+    beyond = (distance > half[:, None]) | (distance <= exclude[:, None])
     dtype = flat.dtype if np.issubdtype(flat.dtype, np.floating) else np.float64
     fill = np.where(offsets < 0, -np.inf, np.inf).astype(dtype)
     index = np.minimum(np.maximum(centre[..., None] + offsets, 0), n_bins - 1)
@@ -48,8 +50,8 @@ def _median_floors(flat: np.ndarray, centre: np.ndarray, exclude: int,
 
 
 def line_margins(
-    power: np.ndarray, centre_bins: np.ndarray, half_width: int, exclude: int | None = None,
-    require_peak: bool = True,
+    power: np.ndarray, centre_bins: np.ndarray, half_width: int | np.ndarray,
+    exclude: int | np.ndarray | None = None, require_peak: bool | np.ndarray = True,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Strongest line near given centres and its margin over the local median floor.
 
@@ -60,9 +62,11 @@ def line_margins(
     Args:
         power: spectra, shape (..., bins) (power units).
         centre_bins: k centres per spectrum, shape broadcastable to (..., k).
-        half_width: search ±half_width bins around each centre.
-        exclude: bins either side of the centre kept out of the floor (default half_width + 2).
-        require_peak: the line must be a local maximum (False: the window's largest bin).
+        half_width: search ±half_width bins around each centre: one for all, or (k,).
+        exclude: bins either side of the centre kept out of the floor (default
+            half_width + 2): one for all, or (k,).
+        require_peak: the line must be a local maximum (False: the window's largest bin):
+            one for all, or (k,).
 
     Returns:
         ``(peak_bin, margin_db)``, shape (..., k); margin is 10·log10(peak/floor), -inf where
@@ -75,34 +79,41 @@ def line_margins(
     centre = np.broadcast_to(np.rint(centres).astype(np.intp), (*lead, k)).reshape(-1, k)
     flat = power.reshape(-1, n_bins)
     rows = np.arange(flat.shape[0])[:, None, None]
-    exclude = half_width + 2 if exclude is None else exclude
-    search = centre[..., None] + np.arange(-half_width - 1, half_width + 2)
-    inside = (search.min(axis=-1) >= 0) & (search.max(axis=-1) < n_bins)
+    half = np.broadcast_to(np.asarray(half_width, dtype=np.intp), (k,))
+    exclude = half + 2 if exclude is None else np.broadcast_to(
+        np.asarray(exclude, dtype=np.intp), (k,))
+    peak_only = np.broadcast_to(np.asarray(require_peak, dtype=bool), (k,))
+    widest = int(half.max())
+    steps = np.arange(-widest - 1, widest + 2)
+    inside = (centre - half - 1 >= 0) & (centre + half + 1 < n_bins)
     floor, floor_inside = _median_floors(flat, centre, exclude)
     inside &= floor_inside
-    values = flat[rows, np.minimum(np.maximum(search, 0), n_bins - 1)]
+    values = flat[rows, np.minimum(np.maximum(centre[..., None] + steps, 0), n_bins - 1)]
     core = values[..., 1:-1]
     peaks = (core >= values[..., :-2]) & (core >= values[..., 2:])
-    candidates = np.where(peaks | (not require_peak), core, -1.0)
-    best = np.argmax(candidates, axis=-1)
+    within = np.abs(steps[1:-1]) <= half[:, None]  # (k, steps): each centre's own window
+    candidates = np.where(within & (peaks | ~peak_only[:, None]), core, -1.0)
     peak = candidates.max(axis=-1)
+    # with no candidate, the window's first bin (margin -inf)
+    offset = np.where(peak < 0, -half, np.argmax(candidates, axis=-1) - widest)
     with np.errstate(divide="ignore", invalid="ignore"):
         margin = 10.0 * np.log10(peak / floor)
     margin = np.where(inside & (peak > 0) & np.isfinite(margin), margin, -np.inf)
     shape = (*lead, k)
-    return (centre + best - half_width).reshape(shape), margin.reshape(shape)
+    return (centre + offset).reshape(shape), margin.reshape(shape)
 
 
 def comb_evidence(
-    power: np.ndarray, df: float, fault_hz: float, slip: float, harmonics: int,
-    every_harmonic: bool = False,
+    power: np.ndarray, df: float, fault_hz: float | np.ndarray, slip: float, harmonics: int,
+    every_harmonic: bool | np.ndarray = False,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Evidence of a line and its harmonics in envelope spectra.
 
     Args:
         power: spectra, (..., bins), bins spaced ``df`` Hz from 0.
         df: bin spacing, Hz.
-        fault_hz: expected fault frequency, Hz.
+        fault_hz: expected fault frequency, Hz, or several (any shape s, judged in one
+            pass): the results then carry s after the spectra's axes.
         slip: fractional search tolerance for the fundamental: the line found is the
             strongest peak within the bins a line within ``fault_hz·(1 ± slip)`` can peak in
             (its nearest bin), taken as far on both sides (at most one bin more on one). A
@@ -112,31 +123,35 @@ def comb_evidence(
             windows; ``benchmarks/detection.py``).
         harmonics: how many harmonics (1 = the fundamental alone).
         every_harmonic: the comb's margin is its weakest harmonic's, not the median's: for an
-            outer race defect (see :func:`~rotor_sim.dsp.bearing_findings.bearing_findings`).
+            outer race defect (see :func:`~rotor_sim.dsp.bearing_findings.bearing_findings`);
+            one for all, or one per fault frequency (shape s).
             Each harmonic h is then the largest bin within ±⌈h/2⌉ of h times the line found
             (rounding the fundamental to its bin puts it up to h/2 bins off), a flank of a
             line smeared past the window included; a noise valley counts as such, not as no
             evidence.
 
     Returns:
-        ``(line_hz, margin_db, harmonic_db)``: the line found, shape (...); the median (or
-        least) of the harmonics' margins (each clipped at 0 dB); and each harmonic's
-        margin, (..., harmonics), -inf where no peak lies in its window (the fundamental's
-        always a local maximum; harmonics h ≥ 2 with ``every_harmonic`` the window's
-        largest bin).
+        ``(line_hz, margin_db, harmonic_db)``: the line found, shape (..., *s); the median
+        (or least) of the harmonics' margins (each clipped at 0 dB); and each harmonic's
+        margin, (..., *s, harmonics), -inf where no peak lies in its window (the
+        fundamental's always a local maximum; harmonics h ≥ 2 with ``every_harmonic`` the
+        window's largest bin).
     """
-    k_expected = fault_hz / df
+    shape = np.shape(fault_hz)
+    k_expected = np.ravel(fault_hz) / df
+    weakest = np.broadcast_to(np.ravel(every_harmonic), k_expected.shape)
     centre = np.rint(k_expected)
-    half = int(max(np.rint(k_expected * (1 + slip)) - centre,
-                   centre - np.rint(k_expected * (1 - slip))))
-    k1, m1 = line_margins(power, np.array([k_expected]), half)
+    half = np.maximum(np.rint(k_expected * (1 + slip)) - centre,
+                      centre - np.rint(k_expected * (1 - slip))).astype(np.intp)
+    k1, m1 = line_margins(power, k_expected, half)
     per_harmonic = [m1]
     for h in range(2, harmonics + 1):
         # The slip is in f_d itself: harmonic h sits at h times the line found, ± h/2 bins.
-        half_h = -(-h // 2) if every_harmonic else max(h // 2, 1)
-        per_harmonic.append(
-            line_margins(power, h * k1, half_h, require_peak=not every_harmonic)[1])
-    per_h = np.concatenate(per_harmonic, axis=-1)
+        half_h = np.where(weakest, -(-h // 2), max(h // 2, 1))
+        per_harmonic.append(line_margins(power, h * k1, half_h, require_peak=~weakest)[1])
+    per_h = np.stack(per_harmonic, axis=-1)
     clipped = np.clip(per_h, 0.0, None)
-    margin = clipped.min(axis=-1) if every_harmonic else np.median(clipped, axis=-1)
-    return k1[..., 0] * df, margin, per_h
+    margin = np.where(weakest, clipped.min(axis=-1), np.median(clipped, axis=-1))
+    lead = power.shape[:-1]
+    return ((k1 * df).reshape(*lead, *shape), margin.reshape(*lead, *shape),
+            per_h.reshape(*lead, *shape, harmonics))
