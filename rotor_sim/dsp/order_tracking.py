@@ -68,6 +68,7 @@ def angular_resample(
     shaft_hz: float | np.ndarray | None = None,
     tacho_times: np.ndarray | None = None,
     samples_per_rev: int | None = None,
+    dtype: type = np.float64,
 ) -> tuple[np.ndarray, int, float]:
     """Resample a signal at equal shaft-angle increments.
 
@@ -77,6 +78,7 @@ def angular_resample(
         shaft_hz: shaft speed, Hz (constant or per sample); or give ``tacho_times``.
         tacho_times: once-per-rev pulse times, s from the first sample.
         samples_per_rev: angular sample rate (default: the one that keeps the mean rate fs).
+        dtype: of the result (interpolated in float64 either way).
 
     Returns:
         ``(resampled, samples_per_rev, mean_shaft_hz)``: the signal at equal angles (its
@@ -96,7 +98,7 @@ def angular_resample(
         samples_per_rev = max(round(fs / mean_hz), 2)
     grid = np.arange(int(np.floor(revolutions * samples_per_rev)) + 1) / samples_per_rev
     flat = arr.reshape(-1, n)
-    resampled = np.empty((flat.shape[0], grid.size))
+    resampled = np.empty((flat.shape[0], grid.size), dtype=dtype)
     for row, out in zip(flat, resampled, strict=True):
         out[:] = np.interp(grid, angle, row)
     return resampled.reshape((*arr.shape[:-1], grid.size)), int(samples_per_rev), float(mean_hz)

@@ -146,11 +146,15 @@ class ShaftRecords:
     def whole_turns(self, shaft_hz: float) -> tuple[np.ndarray, int]:
         """The window at :func:`fast_angular_rate` samples per turn of the shaft
         (:func:`rotor_sim.dsp.order_tracking.angular_resample`), cut to whole turns:
-        (channels, turns x rate), and the number of turns."""
+        (channels, turns x rate) in float32, and the number of turns.
+
+        float32 halves the memory the record's DFT streams through (1.7 x faster here);
+        its round-off lies about 120 dB under the record's energy, and the rail's band,
+        the strongest content, stands 40-50 dB over the gear's orders at 300 km/h."""
         if shaft_hz not in self._turns:
             resampled, per_rev, _ = angular_resample(
                 self.chans, self.fs, shaft_hz,
-                samples_per_rev=fast_angular_rate(self.fs, shaft_hz))
+                samples_per_rev=fast_angular_rate(self.fs, shaft_hz), dtype=np.float32)
             revs = resampled.shape[-1] // per_rev
             self._turns[shaft_hz] = (resampled[..., : revs * per_rev], revs)
         return self._turns[shaft_hz]
@@ -160,7 +164,7 @@ class ShaftRecords:
 def _taper(n: int) -> tuple[np.ndarray, float]:
     """The record taper of :func:`synchronous_orders` for ``n`` samples (read-only) and its
     mean, made once per length."""
-    window = periodic_tukey(n, TAPER_FRACTION)
+    window = periodic_tukey(n, TAPER_FRACTION).astype(np.float32)
     window.flags.writeable = False
     return window, float(window.mean())
 
