@@ -4,15 +4,23 @@ Run: .venv/bin/python benchmarks/diagnostics_speed.py [--windows N]
 
 Uses the seed paper's axle box: NJ2232 bearing (17 rollers, d = 34 mm, D = 225 mm; DESIGN.md
 §6) on the axle at 5.926 Hz, gear 14/63, the wheelset's polygon orders (1-3, 18-24), and the
-live path (`Diagnoser.update`, with its running average), on noise with an outer-race
-impulse train.
+live path (`Diagnoser.update`, with its running average, and the condition indicators), on
+noise with an outer-race impulse train in the load channel az.
+
+Three figures: the live node's set-up (bearings judged on the load channel, as the node does
+with the simulator's accel/info; glibc keeping freed memory, as every ``rotor-sim`` process
+does: rotor_sim.allocator), the same with glibc's default thresholds (measured first, before
+they are changed), and every channel judged for the bearings (a recording without a load
+channel, e.g. ``rotor-sim analyze``).
 """
 
 import argparse
+import dataclasses
 import time
 
 import numpy as np
 
+from rotor_sim.allocator import keep_freed_memory
 from rotor_sim.dsp.diagnose import Diagnoser
 from rotor_sim.dsp.findings import WHEEL_POLYGON_ORDERS, DiagnosisConfig, GearMesh
 from rotor_sim.dsp.indicators import indicators
@@ -20,10 +28,11 @@ from rotor_sim.model.kinematics import BearingGeometry, bearing_frequencies
 
 FS = 25_600.0
 AXLE_HZ = 1600 / 60 * 14 / 63
+LOAD_CHANNEL = 2  # az
 
 
 def window(rng: np.random.Generator, bpfo: float) -> np.ndarray:
-    """1 s, 3 channels: Gaussian noise plus a 4 kHz resonance struck at BPFO (1 % slip)."""
+    """1 s, 3 channels: Gaussian noise plus a 4 kHz resonance struck at BPFO (1 % slip) in az."""
     n = int(FS)
     x = rng.standard_normal((n, 3))
     t = np.arange(200) / FS
@@ -32,8 +41,26 @@ def window(rng: np.random.Generator, bpfo: float) -> np.ndarray:
     times = np.cumsum(periods)
     strikes = np.zeros(n)
     strikes[(times[times < 1.0] * FS).astype(int)] = 3.0
-    x[:, 0] += np.convolve(strikes, ring)[:n]
+    x[:, LOAD_CHANNEL] += np.convolve(strikes, ring)[:n]
     return x
+
+
+def time_windows(config: DiagnosisConfig, windows: list[np.ndarray], count: int) -> str:
+    """Median, p90 and max time of ``count`` windows through a fresh Diagnoser, and its
+    last verdict."""
+    diagnoser = Diagnoser(config)
+    diagnoser.update(windows[0], FS, AXLE_HZ)  # warm-up (imports, FFT plans)
+    times = []
+    for i in range(count):
+        x = windows[i % len(windows)]
+        start = time.perf_counter()
+        findings = diagnoser.update(x, FS, AXLE_HZ)
+        indicators(x)
+        times.append(time.perf_counter() - start)
+    ms = np.array(times) * 1e3
+    found = [f.component for f in findings if f.detected]
+    return (f"median {np.median(ms):.1f} ms, p90 {np.percentile(ms, 90):.1f} ms, "
+            f"max {ms.max():.1f} ms over {len(ms)} windows; verdict {found}")
 
 
 def main() -> None:
@@ -41,29 +68,23 @@ def main() -> None:
     parser.add_argument("--windows", type=int, default=30, help="windows to time")
     args = parser.parse_args()
     geometry = BearingGeometry(17, 0.034, 0.225)
-    config = DiagnosisConfig(
+    node = DiagnosisConfig(
         bearing=geometry,
         gear=GearMesh(14, 63),
         polygon_orders=WHEEL_POLYGON_ORDERS,
+        search_excess_db=2.5,  # config/diagnostics.yaml
+        bearing_channels=(LOAD_CHANNEL,),
     )
     rng = np.random.default_rng(0)
     windows = [window(rng, bearing_frequencies(geometry, AXLE_HZ).bpfo) for _ in range(5)]
-    diagnoser = Diagnoser(config)
-    diagnoser.update(windows[0], FS, AXLE_HZ)  # warm-up (imports, FFT plans)
-    times = []
-    for i in range(args.windows):
-        x = windows[i % len(windows)]
-        start = time.perf_counter()
-        findings = diagnoser.update(x, FS, AXLE_HZ)
-        indicators(x)
-        times.append(time.perf_counter() - start)
-    ms = np.array(times) * 1e3
-    print(
-        f"diagnostics, 1 s x 3 channels at {FS:.0f} Hz: median {np.median(ms):.1f} ms, "
-        f"p90 {np.percentile(ms, 90):.1f} ms, max {ms.max():.1f} ms over {len(ms)} windows "
-        f"(target < 20 ms)"
-    )
-    print("last verdict:", [f.component for f in findings if f.detected])
+    print(f"diagnostics, 1 s x 3 channels at {FS:.0f} Hz (target < 20 ms):")
+    defaults = time_windows(node, windows, args.windows)
+    if not keep_freed_memory():
+        print("  (not glibc: the allocator keeps its own thresholds)")
+    print(f"  live node's set-up:          {time_windows(node, windows, args.windows)}")
+    print(f"  the same, glibc's defaults:  {defaults}")
+    every = dataclasses.replace(node, bearing_channels=None)
+    print(f"  bearings on every channel:   {time_windows(every, windows, args.windows)}")
 
 
 if __name__ == "__main__":

@@ -11,6 +11,8 @@ import os
 import sys
 from types import ModuleType
 
+from rotor_sim.allocator import keep_freed_memory
+
 SUBCOMMANDS: dict[str, str] = {
     "modal": "Natural frequencies, damping and mode classification at one speed.",
     "campbell": "Campbell diagram and critical speeds over a speed range.",
@@ -66,6 +68,7 @@ def parse(argv: list[str]) -> argparse.Namespace:
 def main(argv: list[str] | None = None) -> int:
     """Run ``rotor-sim``; returns the process exit code."""
     argv = sys.argv[1:] if argv is None else argv
+    keep_freed_memory()
     try:
         args = parse(argv)
         return int(_module(args.command).run(args) or 0)
