@@ -32,18 +32,18 @@ def _median_floors(flat: np.ndarray, centre: np.ndarray, exclude: np.ndarray,
     """
     n_bins = flat.shape[-1]
     half = np.maximum((0.1 * centre.max(axis=0)).astype(np.intp), np.maximum(min_half, exclude + 4))
-    side = np.arange(exclude.min() + 1, half.max() + 1)
-    offsets = np.concatenate((-side[::-1], side))
+    widest = int(half.max())
+    offsets = np.arange(-widest, widest + 1)
     distance = np.abs(offsets)
-    # (k, columns): padding, symmetric about each centre
+    # (k, columns): padding, symmetric about each centre (the centre itself among it)
     beyond = (distance > half[:, None]) | (distance <= exclude[:, None])
     dtype = flat.dtype if np.issubdtype(flat.dtype, np.floating) else np.float64
-    fill = np.where(offsets < 0, -np.inf, np.inf).astype(dtype)
+    fill = np.where(offsets < 0, -np.inf, np.inf).astype(dtype)  # the centre's: +inf
     index = np.minimum(np.maximum(centre[..., None] + offsets, 0), n_bins - 1)
     values = np.where(beyond, fill, flat[np.arange(flat.shape[0])[:, None, None], index])
-    # np.median of an even count, without its overhead: the mean of the two middle values
-    middle = offsets.size // 2
-    pair = np.partition(values, (middle - 1, middle), axis=-1)[..., middle - 1 : middle + 1]
+    # np.median without its overhead: one more +inf than -inf (the centre's) puts the two
+    # middle values of the even count of bins at widest - 1 and widest; their mean
+    pair = np.partition(values, (widest - 1, widest), axis=-1)[..., widest - 1 : widest + 1]
     floor = pair.mean(axis=-1)  # in the spectrum's dtype, as np.median
     inside = (centre - half >= 1) & (centre + half < n_bins)
     return floor.astype(np.float64), inside
@@ -144,12 +144,16 @@ def comb_evidence(
     half = np.maximum(np.rint(k_expected * (1 + slip)) - centre,
                       centre - np.rint(k_expected * (1 - slip))).astype(np.intp)
     k1, m1 = line_margins(power, k_expected, half)
-    per_harmonic = [m1]
-    for h in range(2, harmonics + 1):
+    per_h = m1[..., None]
+    if harmonics > 1:
         # The slip is in f_d itself: harmonic h sits at h times the line found, ± h/2 bins.
-        half_h = np.where(weakest, -(-h // 2), max(h // 2, 1))
-        per_harmonic.append(line_margins(power, h * k1, half_h, require_peak=~weakest)[1])
-    per_h = np.stack(per_harmonic, axis=-1)
+        # Every harmonic of every comb in one call, ordered (comb, harmonic).
+        h = np.arange(2, harmonics + 1)
+        half_h = np.where(weakest[:, None], -(-h // 2), np.maximum(h // 2, 1)).ravel()
+        peak_only = np.repeat(~weakest, h.size)
+        centres = (k1[..., None] * h).reshape(*k1.shape[:-1], -1)
+        higher = line_margins(power, centres, half_h, require_peak=peak_only)[1]
+        per_h = np.concatenate((per_h, higher.reshape(*k1.shape, h.size)), axis=-1)
     clipped = np.clip(per_h, 0.0, None)
     margin = np.where(weakest, clipped.min(axis=-1), np.median(clipped, axis=-1))
     lead = power.shape[:-1]
