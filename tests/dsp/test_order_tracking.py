@@ -66,3 +66,18 @@ def test_unusable_tacho_is_an_error(pulses):
 def test_speed_must_be_positive():
     with pytest.raises(SignalError, match="positive"):
         shaft_angle(FS, 10, shaft_hz=np.array([1.0] * 9 + [-1.0]))
+
+
+@pytest.mark.parametrize(("shaft_hz", "per_rev"), [(5.9259, 4320), (26.7, 960), (58.0, 441),
+                                                   (10.0, 800)])
+def test_constant_speed_resampling_by_slices_is_np_interp(rng, shaft_hz, per_rev):
+    # At a constant speed the samples at equal angles are read by slices (a rate per turn
+    # near fs / shaft speed); the last case, 2560 / 800 samples per step, is np.interp's.
+    fs = 25_600.0
+    x = rng.standard_normal((3, 25_600))
+    resampled, _, _ = angular_resample(x, fs, shaft_hz, samples_per_rev=per_rev)
+    angle = np.arange(x.shape[-1]) * (shaft_hz / fs)
+    grid = np.arange(resampled.shape[-1]) / per_rev
+    expected = np.stack([np.interp(grid, angle, row) for row in x])
+    assert grid[-1] <= angle[-1] < grid[-1] + 1.0 / per_rev  # the whole record
+    np.testing.assert_allclose(resampled, expected, rtol=0, atol=1e-10)
