@@ -226,7 +226,7 @@ def synchronous_orders(
     offsets = offsets[offsets != 0]
     # each order's own bin first, then its noise bins
     bins = spectrum[..., orders[:, None] * revs + np.concatenate(([0], offsets))]
-    power = (bins.real**2 + bins.imag**2) / (revs * gain) ** 2
+    power = (bins.real**2 + bins.imag**2).astype(np.float64) / (revs * gain) ** 2
     return power[..., 0], power[..., 1:].mean(axis=-1), int(offsets.size)
 
 
