@@ -88,20 +88,27 @@ def angular_resample(
     arr = as_samples_last(x)
     fs = check_rate(fs)
     n = arr.shape[-1]
-    angle = shaft_angle(fs, n, shaft_hz, tacho_times)
-    constant = shaft_hz is not None and np.ndim(shaft_hz) == 0  # increasing by construction
-    if not constant and np.any(np.diff(angle) <= 0.0):
-        raise SignalError("shaft angle is not increasing: the speed must stay positive")
-    revolutions = angle[-1]
+    constant = shaft_hz is not None and np.ndim(shaft_hz) == 0
+    if constant:  # the angle grows by `per_sample` revolutions a sample
+        per_sample = check_rate(shaft_hz, "shaft_hz") / fs
+        revolutions = (n - 1) * per_sample
+    else:
+        angle = shaft_angle(fs, n, shaft_hz, tacho_times)
+        if np.any(np.diff(angle) <= 0.0):
+            raise SignalError("shaft angle is not increasing: the speed must stay positive")
+        revolutions = angle[-1]
     mean_hz = revolutions * fs / (n - 1)
     if samples_per_rev is None:
         samples_per_rev = max(round(fs / mean_hz), 2)
     count = int(np.floor(revolutions * samples_per_rev)) + 1
     flat = arr.reshape(-1, n)
     resampled = None
-    if constant:  # equal steps of 1 / (samples_per_rev · revolutions per sample) samples
-        resampled = _interpolate_at_steps(flat, 1.0 / (samples_per_rev * angle[1]), count, dtype)
+    if constant:  # samples 1 / (samples_per_rev · per_sample) apart
+        resampled = _interpolate_at_steps(flat, 1.0 / (samples_per_rev * per_sample), count,
+                                          dtype)
     if resampled is None:
+        if constant:
+            angle = np.arange(n) * per_sample
         grid = np.arange(count) / samples_per_rev
         resampled = np.empty((flat.shape[0], count), dtype=dtype)
         for row, out in zip(flat, resampled, strict=True):
