@@ -7,11 +7,13 @@ Uses the seed paper's axle box: NJ2232 bearing (17 rollers, d = 34 mm, D = 225 m
 live path (`Diagnoser.update`, with its running average, and the condition indicators), on
 noise with an outer-race impulse train in the load channel az.
 
-Three figures: the live node's set-up (bearings judged on the load channel, as the node does
-with the simulator's accel/info; glibc keeping freed memory, as every ``rotor-sim`` process
-does: rotor_sim.allocator), the same with glibc's default thresholds (measured first, before
-they are changed), and every channel judged for the bearings (a recording without a load
-channel, e.g. ``rotor-sim analyze``).
+Three figures, each with the ratio to a baseline timed in the same run (a plain squared
+envelope spectrum of the window's 3 channels over the whole band: one FFT pair, what a simple
+envelope analysis costs): the live node's set-up (bearings judged on the load channel, as the
+node does with the simulator's accel/info; glibc keeping freed memory, as every
+``rotor-sim`` process does: rotor_sim.allocator), the same with glibc's default thresholds
+(measured first, before they are changed), and every channel judged for the bearings (a
+recording without a load channel, e.g. ``rotor-sim analyze``).
 """
 
 import argparse
@@ -22,6 +24,7 @@ import numpy as np
 
 from rotor_sim.allocator import keep_freed_memory
 from rotor_sim.dsp.diagnose import Diagnoser
+from rotor_sim.dsp.envelope import squared_envelope_spectrum
 from rotor_sim.dsp.findings import WHEEL_POLYGON_ORDERS, DiagnosisConfig, GearMesh
 from rotor_sim.dsp.indicators import indicators
 from rotor_sim.model.kinematics import BearingGeometry, bearing_frequencies
@@ -45,9 +48,20 @@ def window(rng: np.random.Generator, bpfo: float) -> np.ndarray:
     return x
 
 
+def baseline_ms(windows: list[np.ndarray], count: int) -> float:
+    """Median time of a plain squared envelope spectrum of a window's 3 channels, ms."""
+    times = []
+    for i in range(count):
+        x = windows[i % len(windows)]
+        start = time.perf_counter()
+        squared_envelope_spectrum(x.T, FS)
+        times.append(time.perf_counter() - start)
+    return float(np.median(times) * 1e3)
+
+
 def time_windows(config: DiagnosisConfig, windows: list[np.ndarray], count: int) -> str:
-    """Median, p90 and max time of ``count`` windows through a fresh Diagnoser, and its
-    last verdict."""
+    """Median, p90 and max time of ``count`` windows through a fresh Diagnoser, the median's
+    ratio to :func:`baseline_ms` timed just after, and the last verdict."""
     diagnoser = Diagnoser(config)
     diagnoser.update(windows[0], FS, AXLE_HZ)  # warm-up (imports, FFT plans)
     times = []
@@ -59,8 +73,10 @@ def time_windows(config: DiagnosisConfig, windows: list[np.ndarray], count: int)
         times.append(time.perf_counter() - start)
     ms = np.array(times) * 1e3
     found = [f.component for f in findings if f.detected]
-    return (f"median {np.median(ms):.1f} ms, p90 {np.percentile(ms, 90):.1f} ms, "
-            f"max {ms.max():.1f} ms over {len(ms)} windows; verdict {found}")
+    baseline = baseline_ms(windows, count)
+    return (f"median {np.median(ms):.1f} ms ({np.median(ms) / baseline:.1f} x the plain SES's "
+            f"{baseline:.1f} ms), p90 {np.percentile(ms, 90):.1f} ms, max {ms.max():.1f} ms "
+            f"over {len(ms)} windows; verdict {found}")
 
 
 def main() -> None:
