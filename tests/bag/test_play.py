@@ -114,9 +114,11 @@ def test_clock_drives_a_use_sim_time_node_and_remap_renames(bag, ros_session):
     renamed, original = [], []
     session.node.create_subscription(PointCloud2, "/replayed/accel", renamed.append, 100)
     session.node.create_subscription(PointCloud2, ACCEL, original.append, 100)
+    # The whole replay lasts 1.5 s: it must not start before discovery is done (in the full
+    # suite on a 2-core machine no /clock reached the node within --delay 1.0 + 1.5 s).
     player = rotor_sim(["play", str(bag / "twenty_0.mcap"), "--clock", "50", "--rate", "2",
                         "--playback-duration", "3", "--remap", f"{ACCEL}:=/replayed/accel",
-                        "--delay", "1.0"], 45)
+                        "--delay", "3.0"], 45)
     sim_times = []
     deadline = time.monotonic() + 30.0  # the player's start-up is slow on a loaded machine
     try:
