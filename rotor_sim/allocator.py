@@ -14,9 +14,11 @@ import ctypes
 #: mallopt parameters (glibc malloc.h).
 M_TRIM_THRESHOLD = -1
 M_MMAP_THRESHOLD = -3
-#: Blocks up to this size come from the heap (glibc's largest allowed on 64 bits), bytes.
+#: Blocks up to this size come from the heap (the ceiling of glibc's own dynamic
+#: threshold on 64 bits), bytes.
 MMAP_THRESHOLD_BYTES = 32 << 20
-#: Freed heap memory kept before any is handed back to the kernel, bytes.
+#: Freed heap memory kept before any is handed back to the kernel, bytes: a process's
+#: resident memory may stay up to this much above what it uses.
 TRIM_THRESHOLD_BYTES = 256 << 20
 
 

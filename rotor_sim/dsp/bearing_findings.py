@@ -294,24 +294,29 @@ def bearing_findings(bank: EnvelopeBank, config: DiagnosisConfig, shaft_hz: floa
                 for c in BEARING_COMPONENTS if c not in resolved]
     if not resolved:
         return findings
-    # every comb in one pass: (rows, entries, component)
-    line_hz, margin, per_h = comb_evidence(
+    # every comb in one pass: (rows, entries, comb)
+    comb_hz, comb_db, comb_harmonics_db = comb_evidence(
         bank.power, bank.df, np.array([frequencies[c] for c in resolved]), config.slip,
         config.harmonics, every_harmonic=np.array([c == OUTER for c in resolved]))
+    # the sidebands of every modulated comb in one call: (rows, entries, comb, -/+)
+    grid = comb_db.shape[:-1]
     modulated = [i for i, c in enumerate(resolved) if c in modulation]
-    steps = np.array([modulation[resolved[i]] / bank.df for i in modulated])
-    centres = (line_hz[..., modulated, None] / bank.df
-               + steps[:, None] * np.array([-1.0, 1.0])).reshape(*line_hz.shape[:-1], -1)
-    sidebands = line_margins(bank.power, centres, 1, exclude=2)[1].reshape(
-        *line_hz.shape[:-1], len(modulated), 2) if modulated else None
-    evidence = {}
-    for i, component in enumerate(resolved):
-        side = sidebands[..., modulated.index(i), :] if i in modulated else \
-            np.zeros((*margin.shape[:-1], 0))
-        evidence[component] = (line_hz[..., i], margin[..., i], per_h[..., i, :], side)
+    comb_sidebands_db = np.zeros((*grid, len(modulated), 2))
+    if modulated:
+        steps = np.array([modulation[resolved[i]] for i in modulated]) / bank.df
+        centres = comb_hz[..., modulated, None] / bank.df + steps[:, None] * [-1.0, 1.0]
+        comb_sidebands_db = line_margins(bank.power, centres.reshape((*grid, -1)), 1,
+                                         exclude=2)[1].reshape(comb_sidebands_db.shape)
+    evidence = {
+        component: (comb_hz[..., i], comb_db[..., i], comb_harmonics_db[..., i, :],
+                    comb_sidebands_db[..., modulated.index(i), :] if i in modulated
+                    else np.zeros((*grid, 0)))
+        for i, component in enumerate(resolved)
+    }
     detect_db, fundamental_db = thresholds_db(config, bank.averages)
-    usable = np.stack([e[2][..., 0] >= fundamental_db for e in evidence.values()])
-    margins = np.stack([e[1] for e in evidence.values()])
+    # (comb, rows, entries)
+    usable = np.moveaxis(comb_harmonics_db[..., 0] >= fundamental_db, -1, 0)
+    margins = np.moveaxis(comb_db, -1, 0)
     judged = np.array([config.bearing_channels is None or c in config.bearing_channels
                        for c in bank.channels])
     usable &= judged[None, :, None]
@@ -337,7 +342,7 @@ def bearing_findings(bank: EnvelopeBank, config: DiagnosisConfig, shaft_hz: floa
                 sidebands_db=tuple(float(m) for m in sidebands[ch, entry]),
                 band_hz=bank.bands[entry],
                 method=bank.methods[entry],
-                channel=bank.channels[ch],
+                channel=int(bank.channels[ch]),
                 sideband_hz=modulation.get(component),
             )
         )

@@ -179,8 +179,9 @@ def analyse(
     bank = None
     if config.bearing is not None:
         # The bank holds the channels the bearings are judged on only (the live node's
-        # one load channel: a third of the work).
-        rows = config.bearing_channels
+        # one load channel: a third of the work), in the window's order.
+        rows = None if config.bearing_channels is None else \
+            tuple(sorted(set(config.bearing_channels)))
         judged = chans if rows is None else chans[list(rows)]
         fmax = envelope_fmax(config, shaft_hz)
         bands = None

@@ -18,11 +18,12 @@ def _median_floors(flat: np.ndarray, centre: np.ndarray, exclude: np.ndarray,
     the largest over the rows, so a 15 Hz line looked at beside a 350 Hz one keeps a floor
     that fits on the spectrum; the ``exclude`` bins next to the centre, where the line itself
     (and its leakage) lies, are left out. The floors differ in length: each is padded to the
-    longest with as many -inf bins below as +inf above, which leaves its median as it is, so
-    one call takes all the medians.
+    longest with -inf bins below and +inf bins above (one more, the centre's), whose two
+    middle values are its median's, so one call takes all the medians.
 
     Args:
-        flat: spectra, (rows, bins).
+        flat: spectra, (rows, bins), finite (a NaN sorts above +inf instead of spoiling
+            the median as in np.median).
         centre: bin indices, (rows, k).
         exclude: bins either side of each centre kept out of its floor, (k,).
         min_half: fewest bins on each side.
@@ -157,5 +158,5 @@ def comb_evidence(
     clipped = np.clip(per_h, 0.0, None)
     margin = np.where(weakest, clipped.min(axis=-1), np.median(clipped, axis=-1))
     lead = power.shape[:-1]
-    return ((k1 * df).reshape(*lead, *shape), margin.reshape(*lead, *shape),
-            per_h.reshape(*lead, *shape, harmonics))
+    return ((k1 * df).reshape((*lead, *shape)), margin.reshape((*lead, *shape)),
+            per_h.reshape((*lead, *shape, harmonics)))

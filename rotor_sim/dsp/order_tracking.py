@@ -100,7 +100,9 @@ def angular_resample(
     mean_hz = revolutions * fs / (n - 1)
     if samples_per_rev is None:
         samples_per_rev = max(round(fs / mean_hz), 2)
-    count = int(np.floor(revolutions * samples_per_rev)) + 1
+    # every sample up to the last angle; 1e-12 lets a last angle that round-off puts just
+    # under a whole grid step keep it (at fs / speed = 2560 a 1 s record has 10 whole turns)
+    count = int(np.floor(revolutions * samples_per_rev * (1.0 + 1e-12))) + 1
     flat = arr.reshape(-1, n)
     resampled = None
     if constant:  # samples 1 / (samples_per_rev · per_sample) apart
@@ -108,7 +110,7 @@ def angular_resample(
                                           dtype)
     if resampled is None:
         if constant:
-            angle = np.arange(n) * per_sample
+            angle = shaft_angle(fs, n, shaft_hz)
         grid = np.arange(count) / samples_per_rev
         resampled = np.empty((flat.shape[0], count), dtype=dtype)
         for row, out in zip(flat, resampled, strict=True):

@@ -156,6 +156,7 @@ class ShaftRecords:
                 self.chans, self.fs, shaft_hz,
                 samples_per_rev=fast_angular_rate(self.fs, shaft_hz), dtype=np.float32)
             revs = resampled.shape[-1] // per_rev
+            resampled.flags.writeable = False  # shared by every caller
             self._turns[shaft_hz] = (resampled[..., : revs * per_rev], revs)
         return self._turns[shaft_hz]
 

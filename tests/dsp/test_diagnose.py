@@ -362,3 +362,15 @@ def test_a_flat_channel_beside_live_ones_is_judged_as_no_signal(rng, nj2232):
     assert math.isfinite(gear.margin_db) and gear.channel == 0
     with pytest.raises(SignalError, match="channel 0, 1 constant at 0: a flat line"):
         analyse_tracked(np.zeros((N, 2)), FS, config, SHAFT_HZ)
+
+
+def test_bearing_channels_in_any_order_give_the_same_findings(rng, nj2232):
+    # The bank holds the judged channels in the window's order, so a tie between two
+    # identical channels goes to the lower one whatever order the config lists them in.
+    x = _fault(rng, nj2232, OUTER)
+    window = np.column_stack((x, rng.standard_normal(N), x))
+    found = [analyse(window, FS, SHAFT_HZ, DiagnosisConfig(bearing=nj2232,
+                                                           bearing_channels=channels)).findings
+             for channels in ((0, 2), (2, 0), (2, 0, 2))]
+    assert found[0] == found[1] == found[2]
+    assert {f.channel for f in found[0]} == {0}

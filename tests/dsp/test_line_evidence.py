@@ -67,3 +67,14 @@ def test_each_line_has_its_own_floor_of_neighbours_within_a_tenth_of_its_frequen
             side = np.r_[power[row, c - half:c - exclude], power[row, c + exclude + 1:c + half + 1]]
             assert margin[row, j] == pytest.approx(10 * np.log10(50.0 / np.median(side)),
                                                    abs=1e-9)
+
+
+def test_one_spectrum_and_one_fault_frequency_give_scalars():
+    # power (bins,) and a float fault_hz: a line, a margin and the harmonics without any
+    # leading axis (a reshape to () had raised TypeError; a review).
+    power = np.ones(1000)
+    power[[100, 200, 300]] = 30.0  # 14.8 dB over a flat floor
+    line_hz, margin, per_h = comb_evidence(power, 1.0, 100.2, 0.015, 3)
+    assert line_hz.shape == margin.shape == () and per_h.shape == (3,)
+    assert float(line_hz) == 100.0
+    assert float(margin) == pytest.approx(14.8, abs=0.1)

@@ -81,3 +81,13 @@ def test_constant_speed_resampling_by_slices_is_np_interp(rng, shaft_hz, per_rev
     expected = np.stack([np.interp(grid, angle, row) for row in x])
     assert grid[-1] <= angle[-1] < grid[-1] + 1.0 / per_rev  # the whole record
     np.testing.assert_allclose(resampled, expected, rtol=0, atol=1e-10)
+
+
+@pytest.mark.parametrize(("shaft_hz", "per_rev"), [(10.0, 2560), (32 / 23, 18_400)])
+def test_a_record_of_whole_turns_keeps_its_last_sample(rng, shaft_hz, per_rev):
+    # fs / speed a whole number of samples a turn: 25 600 samples at 25.6 kHz end exactly
+    # on the last grid point, which round-off in the last angle had dropped (at 10 Hz the
+    # record's 10th turn; a review counted 26 of 48 such rates losing one).
+    x = rng.standard_normal((2, 25_600))
+    resampled, _, _ = angular_resample(x, 25_600.0, shaft_hz, samples_per_rev=per_rev)
+    assert resampled.shape == (2, 25_600)
