@@ -70,7 +70,8 @@ def test_rate_5_plays_20_s_in_4_s_without_loss_and_faults_stay_latched(bag, ros_
     session.node.create_subscription(
         PointCloud2, ACCEL, lambda m: arrivals.append((time.monotonic(), batch_index(m))), 100)
     session.node.create_subscription(JointState, JOINTS, joints.append, 100)
-    player = rotor_sim(["play", str(bag), "--rate", "5", "--delay", "1.5"], 43)
+    # 3 s for discovery: at 1.5 s, in the full suite, the first 168 tables were gone
+    player = rotor_sim(["play", str(bag), "--rate", "5", "--delay", "3.0"], 43)
     try:
         session.spin_until(lambda: len(arrivals) > N // 2, 20)
         # joining late, half-way through: the latched topic is still offered
@@ -158,7 +159,7 @@ def test_an_offset_replays_the_latched_state_and_clock_replaces_the_recorded_one
     session.node.create_subscription(Clock, "/clock", lambda m: clock.append(m.clock.sec),
                                      best_effort)
     player = rotor_sim(["play", str(path), "--start-offset", "2", "--clock", "20",
-                        "--delay", "1.5"], 54)
+                        "--delay", "3.0"], 54)  # every table counts: discovery done first
     try:
         assert session.spin_until(lambda: len(seen) == 50 and faults, 20), (len(seen), faults)
     finally:
