@@ -27,11 +27,15 @@ from rotor_sim.dsp.diagnose import Diagnoser
 from rotor_sim.dsp.envelope import squared_envelope_spectrum
 from rotor_sim.dsp.findings import WHEEL_POLYGON_ORDERS, DiagnosisConfig, GearMesh
 from rotor_sim.dsp.indicators import indicators
+from rotor_sim.model.channels import CHANNELS, LOAD_CHANNEL
+from rotor_sim.model.config import node_params
 from rotor_sim.model.kinematics import BearingGeometry, bearing_frequencies
+from rotor_sim.nodes import DIAGNOSTICS_NODE
+from rotor_sim.paths import config_dir
 
 FS = 25_600.0
 AXLE_HZ = 1600 / 60 * 14 / 63
-LOAD_CHANNEL = 2  # az
+LOAD = CHANNELS.index(LOAD_CHANNEL)  # az
 
 
 def window(rng: np.random.Generator, bpfo: float) -> np.ndarray:
@@ -44,7 +48,7 @@ def window(rng: np.random.Generator, bpfo: float) -> np.ndarray:
     times = np.cumsum(periods)
     strikes = np.zeros(n)
     strikes[(times[times < 1.0] * FS).astype(int)] = 3.0
-    x[:, LOAD_CHANNEL] += np.convolve(strikes, ring)[:n]
+    x[:, LOAD] += np.convolve(strikes, ring)[:n]
     return x
 
 
@@ -84,12 +88,13 @@ def main() -> None:
     parser.add_argument("--windows", type=int, default=30, help="windows to time")
     args = parser.parse_args()
     geometry = BearingGeometry(17, 0.034, 0.225)
+    _, p = node_params(config_dir() / "diagnostics.yaml", DIAGNOSTICS_NODE)
     node = DiagnosisConfig(
         bearing=geometry,
         gear=GearMesh(14, 63),
         polygon_orders=WHEEL_POLYGON_ORDERS,
-        search_excess_db=2.5,  # config/diagnostics.yaml
-        bearing_channels=(LOAD_CHANNEL,),
+        search_excess_db=p["search_excess_db"],
+        bearing_channels=(LOAD,),
     )
     rng = np.random.default_rng(0)
     windows = [window(rng, bearing_frequencies(geometry, AXLE_HZ).bpfo) for _ in range(5)]

@@ -182,7 +182,6 @@ def analyse(
         # one load channel: a third of the work), in the window's order.
         rows = None if config.bearing_channels is None else \
             tuple(sorted(set(config.bearing_channels)))
-        judged = chans if rows is None else chans[list(rows)]
         fmax = envelope_fmax(config, shaft_hz)
         bands = None
         if config.band_selection == "kurtogram":
@@ -192,6 +191,7 @@ def analyse(
         # whether its line was cut or not: nothing to do (the live node's 1 s windows).
         if config.line_removal_db is not None and "cpw" in config.preprocessing \
                 and n < chans.shape[-1]:
+            judged = chans if rows is None else chans[list(rows)]
             random_part = segments(
                 remove_discrete_lines(judged, config.line_removal_db).astype(np.float32), n)
             lines_cut = sfft.rfft(random_part - random_part.mean(axis=-1, keepdims=True),

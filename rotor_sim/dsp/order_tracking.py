@@ -137,10 +137,11 @@ def _interpolate_at_steps(
     if abs(step - 1.0) * count > MAX_SHIFT_RUNS:
         return None
     n = rows.shape[-1]
-    at = np.arange(count) * step
+    k = np.arange(count)
+    at = k * step
     below = np.minimum(at.astype(np.intp), n - 2)
     weight = at - below
-    shift = below - np.arange(count)
+    shift = below - k
     cuts = np.flatnonzero(np.diff(shift)) + 1
     slope = np.diff(rows, axis=-1)
     out = np.empty((rows.shape[0], count), dtype=dtype)
