@@ -7,18 +7,22 @@ Uses the seed paper's axle box: NJ2232 bearing (17 rollers, d = 34 mm, D = 225 m
 live path (`Diagnoser.update`, with its running average, and the condition indicators), on
 noise with an outer-race impulse train in the load channel az.
 
-Three figures, each with the ratio to a baseline timed in the same run (a plain squared
+Four figures, each with the ratio to a baseline timed in the same run (a plain squared
 envelope spectrum of the window's 3 channels over the whole band: one FFT pair, what a simple
-envelope analysis costs): the live node's set-up (bearings judged on the load channel, as the
-node does with the simulator's accel/info; glibc keeping freed memory, as every
-``rotor-sim`` process does: rotor_sim.allocator), the same with glibc's default thresholds
-(measured first, before they are changed), and every channel judged for the bearings (a
-recording without a load channel, e.g. ``rotor-sim analyze``).
+envelope analysis costs) and the CPU time of all threads: the live node's set-up (bearings
+judged on the load channel, as the node does with the simulator's accel/info; glibc keeping
+freed memory, as every ``rotor-sim`` process does: rotor_sim.allocator; the synchronous
+records computed ahead on a worker thread, rotor_sim.dsp.synchronous.ShaftRecords), the same
+on one thread, the same with glibc's default thresholds (measured first, before they are
+changed), and every channel judged for the bearings (a recording without a load channel,
+e.g. ``rotor-sim analyze``).
 """
 
 import argparse
+import contextlib
 import dataclasses
 import time
+from collections.abc import Iterator
 
 import numpy as np
 
@@ -27,6 +31,7 @@ from rotor_sim.dsp.diagnose import Diagnoser
 from rotor_sim.dsp.envelope import squared_envelope_spectrum
 from rotor_sim.dsp.findings import WHEEL_POLYGON_ORDERS, DiagnosisConfig, GearMesh
 from rotor_sim.dsp.indicators import indicators
+from rotor_sim.dsp.synchronous import ShaftRecords
 from rotor_sim.model.channels import CHANNELS, LOAD_CHANNEL
 from rotor_sim.model.config import node_params
 from rotor_sim.model.kinematics import BearingGeometry, bearing_frequencies
@@ -64,23 +69,36 @@ def baseline_ms(windows: list[np.ndarray], count: int) -> float:
 
 
 def time_windows(config: DiagnosisConfig, windows: list[np.ndarray], count: int) -> str:
-    """Median, p90 and max time of ``count`` windows through a fresh Diagnoser, the median's
-    ratio to :func:`baseline_ms` timed just after, and the last verdict."""
+    """Median, p90 and max wall time of ``count`` windows through a fresh Diagnoser, the
+    median's ratio to :func:`baseline_ms` timed just after, the CPU time of every thread a
+    window, and the last verdict."""
     diagnoser = Diagnoser(config)
     diagnoser.update(windows[0], FS, AXLE_HZ)  # warm-up (imports, FFT plans)
-    times = []
+    times, cpu = [], []
     for i in range(count):
         x = windows[i % len(windows)]
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         findings = diagnoser.update(x, FS, AXLE_HZ)
         indicators(x)
         times.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - start_cpu)
     ms = np.array(times) * 1e3
     found = [f.component for f in findings if f.detected]
     baseline = baseline_ms(windows, count)
     return (f"median {np.median(ms):.1f} ms ({np.median(ms) / baseline:.1f} x the plain SES's "
             f"{baseline:.1f} ms), p90 {np.percentile(ms, 90):.1f} ms, max {ms.max():.1f} ms "
-            f"over {len(ms)} windows; verdict {found}")
+            f"over {len(ms)} windows, CPU {np.median(cpu) * 1e3:.1f} ms; verdict {found}")
+
+
+@contextlib.contextmanager
+def one_thread() -> Iterator[None]:
+    """The synchronous records computed where they are used, not ahead on the worker."""
+    ahead = ShaftRecords.compute_ahead
+    ShaftRecords.compute_ahead = lambda self, wanted: None
+    try:
+        yield
+    finally:
+        ShaftRecords.compute_ahead = ahead
 
 
 def main() -> None:
@@ -103,6 +121,8 @@ def main() -> None:
     if not keep_freed_memory():
         print("  (not glibc: the allocator keeps its own thresholds)")
     print(f"  live node's set-up:          {time_windows(node, windows, args.windows)}")
+    with one_thread():
+        print(f"  the same on one thread:      {time_windows(node, windows, args.windows)}")
     print(f"  the same, glibc's defaults:  {defaults}")
     every = dataclasses.replace(node, bearing_channels=None)
     print(f"  bearings on every channel:   {time_windows(every, windows, args.windows)}")

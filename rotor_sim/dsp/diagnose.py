@@ -170,11 +170,16 @@ def analyse(
             f"window of {chans.shape[1] / fs:.3f} s is too short to resolve any fault line at "
             f"shaft_hz = {shaft_hz} (needs at least {shortest_s:.3f} s)"
         )
-    segs = segments(chans.astype(np.float32), n)
-    spectrum = sfft.rfft(segs - segs.mean(axis=-1, keepdims=True), axis=-1)
     shafts = (shaft_hz,)
     if config.gear is not None:
         shafts = (config.gear.pinion_hz(shaft_hz), shaft_hz)
+    # the synchronous records on the worker thread while the bearings are judged here: the
+    # polygon's (untapered), then each gear's, in the order they are used
+    records = ShaftRecords(chans, fs)
+    records.compute_ahead([(shaft_hz, False)] * bool(config.polygon_orders)
+                          + [(hz, True) for hz in shafts] * (config.gear is not None))
+    segs = segments(chans.astype(np.float32), n)
+    spectrum = sfft.rfft(segs - segs.mean(axis=-1, keepdims=True), axis=-1)
     findings: list[Finding] = []
     bank = None
     if config.bearing is not None:
@@ -207,7 +212,6 @@ def analyse(
     if average is not None:
         power, _ = average("spectrum", power, shaft_hz)
     df = fs / n
-    records = ShaftRecords(chans, fs)
     if config.polygon_orders:
         findings.append(polygon_finding(records, shaft_hz, config, average))
     if config.gear is not None:

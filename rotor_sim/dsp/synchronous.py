@@ -12,7 +12,8 @@ excites average out; a polygon, a shape of the wheel, does not).
 """
 
 import functools
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from typing import NamedTuple
 
 import numpy as np
@@ -125,12 +126,24 @@ def periodic_tukey(n: int, fraction: float) -> np.ndarray:
     return window
 
 
+#: The worker thread that computes :class:`ShaftRecords` ahead, shared by every window.
+_AHEAD = ThreadPoolExecutor(max_workers=1, thread_name_prefix="rotor_sim-shaft-records")
+
+
 class ShaftRecords:
-    """A window resampled at equal angles of each shaft asked about, once per shaft (the
-    polygon and the axle gear share the axle's).
+    """A window resampled at equal angles of each shaft asked about and its DFT, once per
+    shaft and taper (the polygon and the axle gear share the axle's resampling).
+
+    :meth:`compute_ahead` computes them on a worker thread while the caller goes on (the
+    envelope bank): numpy and pocketfft release the GIL, so a free core takes the
+    resampling and the DFTs, about 10 ms of a window on this 2-core machine
+    (``benchmarks/diagnostics_speed.py``: 19 ms a window against 27 ms on one thread).
+    Beside the simulator, which keeps the other core busy, the live node gained nothing
+    (27.5 against 28.2 ms). A record asked for but then not used (the axle gear's, with an
+    inner race or polygon found) costs its DFT on the worker.
 
     Attributes:
-        chans: the window, (channels, samples).
+        chans: the window, (channels, samples); not to be changed while computed ahead.
         fs: its sample rate, Hz (or samples per turn).
     """
 
@@ -138,25 +151,56 @@ class ShaftRecords:
         self.chans = chans
         self.fs = fs
         self._turns: dict[float, tuple[np.ndarray, int]] = {}
+        self._spectra: dict[tuple[float, bool], tuple[np.ndarray, int, float] | None] = {}
+        self._ahead: Future | None = None
 
     def turns(self, shaft_hz: float) -> float:
         """How many turns of the shaft at ``shaft_hz`` Hz the window holds."""
         return self.chans.shape[-1] / self.fs * shaft_hz
 
-    def whole_turns(self, shaft_hz: float) -> tuple[np.ndarray, int]:
-        """The window at :func:`fast_angular_rate` samples per turn of the shaft
-        (:func:`rotor_sim.dsp.order_tracking.angular_resample`), cut to whole turns:
-        (channels, turns x rate) in float32, and the number of turns.
+    def compute_ahead(self, wanted: Sequence[tuple[float, bool]]) -> None:
+        """Start computing :meth:`spectrum` for each ``(shaft_hz, taper)``, in order, on the
+        worker thread; the first call of :meth:`spectrum` waits for all of them (and raises
+        what they raised)."""
+        self._ahead = _AHEAD.submit(lambda: [self._spectrum(*w) for w in wanted])
 
-        float32 halves the memory the record's DFT streams through (1.7 x faster here);
-        its round-off lies about 120 dB under the record's energy, and the rail's band,
-        the strongest content, stands 40-50 dB over the gear's orders at 300 km/h."""
+    def spectrum(self, shaft_hz: float, taper: bool) -> tuple[np.ndarray, int, float] | None:
+        """rfft of the window at :func:`fast_angular_rate` samples per turn of the shaft
+        (:func:`rotor_sim.dsp.order_tracking.angular_resample`), cut to whole turns and, with
+        ``taper``, tapered (:func:`synchronous_orders`): ``(spectrum, turns, taper's mean)``
+        (mean 1 untapered); None below MIN_REVOLUTIONS turns.
+
+        The record is float32: that halves the memory its DFT streams through; its
+        round-off lies about 120 dB under the record's energy, and the rail's band, the
+        strongest content, stands 40-50 dB over the gear's orders at 300 km/h."""
+        if self._ahead is not None:
+            ahead, self._ahead = self._ahead, None
+            ahead.result()
+        return self._spectrum(shaft_hz, taper)
+
+    def _spectrum(self, shaft_hz: float, taper: bool) -> tuple[np.ndarray, int, float] | None:
+        """:meth:`spectrum` without waiting for :meth:`compute_ahead`."""
+        key = (shaft_hz, taper)
+        if key not in self._spectra:
+            whole, revs = self._whole_turns(shaft_hz)
+            record = None
+            if revs >= MIN_REVOLUTIONS:
+                gain = 1.0
+                if taper:
+                    window, gain = _taper(whole.shape[-1])
+                    whole = whole * window
+                record = (sfft.rfft(whole, axis=-1), revs, gain)
+            self._spectra[key] = record
+        return self._spectra[key]
+
+    def _whole_turns(self, shaft_hz: float) -> tuple[np.ndarray, int]:
+        """The resampled window cut to whole turns, (channels, turns x rate) in float32,
+        and the number of turns."""
         if shaft_hz not in self._turns:
             resampled, per_rev, _ = angular_resample(
                 self.chans, self.fs, shaft_hz,
                 samples_per_rev=fast_angular_rate(self.fs, shaft_hz), dtype=np.float32)
             revs = resampled.shape[-1] // per_rev
-            resampled.flags.writeable = False  # shared by every caller
             self._turns[shaft_hz] = (resampled[..., : revs * per_rev], revs)
         return self._turns[shaft_hz]
 
@@ -213,15 +257,12 @@ def synchronous_orders(
         behind each share; None below MIN_REVOLUTIONS turns or when an order is not
         between 1 and :func:`order_limit` (callers keep their orders inside).
     """
-    whole, revs = records.whole_turns(shaft_hz)
-    if (revs < MIN_REVOLUTIONS or orders.size == 0 or orders.min() < 1
-            or orders.max() >= order_limit(records.fs, shaft_hz)):
+    if orders.size == 0 or orders.min() < 1 or orders.max() >= order_limit(records.fs, shaft_hz):
         return None
-    gain = 1.0
-    if taper:
-        window, gain = _taper(whole.shape[-1])
-        whole = whole * window
-    spectrum = sfft.rfft(whole, axis=-1)
+    record = records.spectrum(shaft_hz, taper)
+    if record is None:
+        return None
+    spectrum, revs, gain = record
     offsets = np.arange(-min((revs - 1) // 2, NOISE_SPAN_BINS),
                         min(revs // 2, NOISE_SPAN_BINS) + 1)
     offsets = offsets[offsets != 0]

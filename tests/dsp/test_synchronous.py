@@ -7,6 +7,7 @@ import pytest
 from scipy.stats import f as fdist
 
 from rotor_sim.dsp.diagnose import analyse_tracked, diagnose
+from rotor_sim.dsp.errors import SignalError
 from rotor_sim.dsp.findings import GEAR, POLYGON, DiagnosisConfig, GearMesh, verdict
 from rotor_sim.dsp.synchronous import (
     ShaftRecords,
@@ -266,3 +267,30 @@ def test_a_slow_dft_length_per_turn_is_moved_only_a_little():
     assert fast_angular_rate(25600.0, 21.51) == 1190
     assert fast_angular_rate(25600.0, 95.6) == 268
     assert order_limit(25600.0, 5.9299) == 4317 // 2
+
+
+def test_records_computed_ahead_on_the_worker_equal_those_computed_on_demand(rng):
+    # ShaftRecords.compute_ahead runs the resampling and DFTs on a worker thread; the
+    # spectra, and so every verdict, must be the ones the caller would compute itself.
+    x, _, axle_hz = _mesh(rng, 0.3)
+    chans = np.stack((x, rng.standard_normal(N)))
+    pinion_hz = GearMesh(14, 63).pinion_hz(axle_hz)
+    wanted = [(axle_hz, False), (pinion_hz, True), (axle_hz, True)]
+    ahead = ShaftRecords(chans, FS)
+    ahead.compute_ahead(wanted)
+    for shaft_hz, taper in wanted:
+        spectrum, revs, gain = ahead.spectrum(shaft_hz, taper)
+        expected, expected_revs, expected_gain = ShaftRecords(chans, FS).spectrum(shaft_hz, taper)
+        np.testing.assert_array_equal(spectrum, expected)
+        assert (revs, gain) == (expected_revs, expected_gain)
+    assert gain < 1.0 and revs == math.floor(N / FS * axle_hz)  # tapered, whole turns
+
+
+def test_an_error_on_the_worker_is_raised_to_the_caller(rng):
+    # The speed is checked where the record is resampled, on the worker: the caller's
+    # first spectrum must raise it, not a later window, and not lose it.
+    records = ShaftRecords(rng.standard_normal((1, N)), FS)
+    records.compute_ahead([(-5.0, False)])
+    with pytest.raises(SignalError, match="shaft_hz"):
+        records.spectrum(5.0, False)
+    assert records.spectrum(5.0, False) is not None  # the worker's error is raised once
