@@ -120,10 +120,9 @@ def ses_power(band_spectra: np.ndarray, n: int, n_out: int) -> tuple[np.ndarray,
     n_out = min(n_out, width + 1)
     # 5-smooth: pocketfft's radix-11 passes made 13 310 points 2.5 x slower than 13 500
     length = sfft.next_fast_len(width + 2 * n_out + 2, real=True)
-    baseband = np.zeros((*band_spectra.shape[:-1], length), dtype=band_spectra.dtype)
-    baseband[..., :width] = band_spectra
-    # ifft over `length` points = analytic signal resampled at fs·length/n; 2/n is its scale.
-    analytic = sfft.ifft(baseband, axis=-1)
+    # the bins at baseband, zero-padded to `length` points: their ifft is the analytic
+    # signal resampled at fs·length/n; 2/n is its scale.
+    analytic = sfft.ifft(band_spectra, n=length, axis=-1)
     squared = analytic.real**2 + analytic.imag**2
     mean = squared.mean(axis=-1, keepdims=True)
     squared -= mean
