@@ -381,6 +381,20 @@ _Loader.add_implicit_resolver(
 )
 
 
+def as_declared(key: str, value: object, default: object) -> object:
+    """A parameter's value as the type of its ``default``: a float parameter's integer as
+    float, any other value as it is.
+
+    Raises:
+        ConfigError: a float parameter given something other than a number, naming the key.
+    """
+    if not isinstance(default, float):
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{key} = {value!r}: expected a number (like {default!r})")
+    return float(value)
+
+
 def parse_yaml(text: str) -> Any:
     """Parse YAML text with numbers read as ROS 2 reads them (2.1e11 is a float).
 

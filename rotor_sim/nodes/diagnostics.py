@@ -58,7 +58,7 @@ from rotor_sim.dsp.findings import (
     level_for,
 )
 from rotor_sim.dsp.indicators import indicators
-from rotor_sim.model.config import ConfigError, Gear, allowed_range
+from rotor_sim.model.config import ConfigError, Gear, allowed_range, as_declared
 from rotor_sim.model.faults import check_range
 from rotor_sim.model.kinematics import BearingGeometry, GeometryError
 from rotor_sim.nodes import DIAGNOSTICS_NODE, sample_table
@@ -134,20 +134,6 @@ def check_parameters(p: dict) -> None:
                 why="0 = from the tachometer")
     for key in ("average_windows", "raise_after", "clear_after"):
         check_range(key, p[key], 1, 1000)
-
-
-def as_declared(key: str, value: object, default: object) -> object:
-    """A parameter's value as the type of its ``default``: a float parameter's integer as
-    float, any other value as it is.
-
-    Raises:
-        ConfigError: a float parameter given something other than a number, naming the key.
-    """
-    if not isinstance(default, float):
-        return value
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"{key} = {value!r}: expected a number (like {default!r})")
-    return float(value)
 
 
 def given_whole(source: str, values: dict[str, object]) -> bool:

@@ -48,7 +48,13 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState, PointCloud2, TimeReference
 
 from rotor_sim.model.channels import LOAD_CHANNEL
-from rotor_sim.model.config import ConfigError, allowed_range, build, load_transmission
+from rotor_sim.model.config import (
+    ConfigError,
+    allowed_range,
+    as_declared,
+    build,
+    load_transmission,
+)
 from rotor_sim.model.faults import check_range
 from rotor_sim.model.kinematics import COMPONENTS
 from rotor_sim.model.scenario import (
@@ -82,8 +88,6 @@ NEW_FAULT_DEFAULTS: dict[str, dict] = {
     "tooth_wear": {"width": 0.5e-3},
     "wheel_polygon": {"orders": [2]},
 }
-_STARTUP_ONLY = ("config", "scenario", "seed", "samples_per_msg", "real_time", "max_speedup",
-                 "settle_s", "frame_id", "duration_s")
 PROFILE_HOLD_S = 1e6  # s, the largest profile time a scenario allows
 _MAX_BLOCKS_PER_TICK = 8  # catch-up burst; keeps parameter services answered meanwhile
 
@@ -261,6 +265,7 @@ class SimulatorNode(Node):
         # (rclpy's own refusal lists nothing).
         super().__init__(node_name, namespace=namespace,
                          **{"allow_undeclared_parameters": True, **kwargs})
+        self._start_only: set[str] = set()  # read when the node starts: refused after
         p = self._declare_parameters()
         transmission = load_transmission(p["config"] or default_config())
         scenario = load_scenario(resolve_scenario(p["scenario"]), transmission)
@@ -341,11 +346,16 @@ class SimulatorNode(Node):
 
     def _declare_parameters(self) -> dict:
         def declare(name: str, default: Any, doc: str, changeable: bool = False) -> Any:
-            # A changeable number takes an integer too (``ros2 param set ... 120``), checked
-            # by _on_parameters, which names the key; rclpy's type error would not.
+            # A number takes an integer too (``ros2 param set ... 120``, ``-p settle_s:=2``),
+            # checked by _on_parameters or, for a float read at start, by as_declared, which
+            # name the key; rclpy's type error would refuse it.
             self.declare_parameter(name, default, ParameterDescriptor(
-                description=doc, dynamic_typing=changeable))
-            return self.get_parameter(name).value
+                description=doc, dynamic_typing=changeable or isinstance(default, float)))
+            value = self.get_parameter(name).value
+            if changeable:
+                return value
+            self._start_only.add(name)
+            return as_declared(name, value, default)
 
         values = {
             "config": declare("config", "", "transmission params YAML ('' = the seed's)"),
@@ -403,7 +413,7 @@ class SimulatorNode(Node):
                     raise ConfigError("use_sim_time: set at start only (restart the node with "
                                       "-p use_sim_time:=true to follow an external /clock, or "
                                       "--fast to run on a /clock of its own)")
-                if name in _STARTUP_ONLY:
+                if name in self._start_only:
                     raise ConfigError(f"{name}: set at start only (restart the node)")
                 if parameter.type_ == Parameter.Type.NOT_SET:  # ros2 param delete
                     raise ConfigError(f"{name}: cannot be deleted (" + (

@@ -32,6 +32,7 @@ from rclpy.parameter_client import AsyncParameterClient
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState, PointCloud2, TimeReference
 
+from rotor_sim.model.config import ConfigError
 from rotor_sim.model.kinematics import COMPONENTS
 from rotor_sim.nodes import sample_table
 from rotor_sim.nodes.qos import DATA_QOS, LATCHED_QOS
@@ -156,6 +157,18 @@ def test_dropped_blocks_count_a_gap_in_the_published_sample_times():
         node._publish_block()
         assert (node.blocks, node.dropped_blocks) == (2, 1)
         node.destroy_node()
+
+
+def test_a_float_read_at_start_takes_an_integer_and_a_wrong_type_is_refused_naming_the_key():
+    # `-p settle_s:=2` got rclpy's "Trying to set parameter 'settle_s' to '2' of type
+    # 'INTEGER', expecting type 'DOUBLE'", as the diagnostics node's floats had.
+    with graph(DROP_DOMAIN_ID) as g:
+        node = simulator(g.context, settle_s=0, max_speedup=3, max_lag_s=1)
+        assert node.speedup == 3.0 and isinstance(node.speedup, float)
+        assert node.max_lag_s == 1.0 and isinstance(node.max_lag_s, float)
+        node.destroy_node()
+        with pytest.raises(ConfigError, match=r"^settle_s = 'long': expected a number"):
+            simulator(g.context, settle_s="long")
 
 
 def test_waits_for_its_subscribers_and_starts_anyway_after_the_timeout(capfd):
@@ -462,6 +475,12 @@ class TestOneRun:
         assert "speed_kmh = nan: expected a finite number" in result.reason
         result = set_parameter(probe, target, "samples_per_msg", 512)
         assert not result.successful and "set at start only" in result.reason
+        # read when the node starts (its timers, its lag limit): was "applied", and ignored
+        for name, value in (("max_lag_s", 2.0), ("status_period_s", 0.1),
+                            ("wait_timeout_s", 1.0)):
+            result = set_parameter(probe, target, name, value)
+            assert not result.successful and result.reason == \
+                f"{name}: set at start only (restart the node)"
         result = set_parameter(probe, target, "speed_profile", [0.0, 60.0, 5.0])
         assert not result.successful and "expected pairs" in result.reason
         result = set_parameter(probe, target, "speed_profile", [5.0, 60.0, 1.0, 80.0])
