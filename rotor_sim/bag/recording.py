@@ -8,6 +8,7 @@ The accelerometer sample tables (``sensor_msgs/PointCloud2`` on ``<ns>/accel``, 
 is readable, as ``rotor-sim play`` reads it; what was not is in the recording's warnings.
 """
 
+import itertools
 import math
 from pathlib import Path
 
@@ -69,6 +70,40 @@ def _speed_per_sample(
     return np.interp(times_s, middles, 1.0 / np.diff(pulses))
 
 
+#: A table that starts further from where the one before it ended than this fraction of
+#: that table's length leaves a gap (tables lost, a damaged chunk skipped) or overlaps one.
+GAP_TOLERANCE = 0.25
+
+
+def _gapless(tables: list[tuple], fs: float) -> tuple[list[tuple], str | None]:
+    """The longest run of (stamp s, samples, channels) tables, sorted by stamp, each starting
+    where the one before ended (within GAP_TOLERANCE of a table at ``fs`` Hz), and, when
+    that is not all of them, a warning naming the gaps and the stretch kept."""
+    lengths = [len(t[1]) / fs for t in tables]
+    breaks = [i + 1 for i in range(len(tables) - 1)
+              if abs(tables[i + 1][0] - tables[i][0] - lengths[i]) > GAP_TOLERANCE * lengths[i]]
+    if not breaks:
+        return tables, None
+    bounds = [0, *breaks, len(tables)]
+    start, end = max(itertools.pairwise(bounds), key=lambda r: sum(lengths[r[0]:r[1]]))
+    t0 = tables[0][0]
+    first = breaks[0]
+    jump = tables[first][0] - tables[first - 1][0] - lengths[first - 1]
+    return tables[start:end], (
+        f"{len(breaks)} break(s) in the accel tables' stamps (the first {jump:+.3f} s at "
+        f"{tables[first][0] - t0:.3f} s into the recording: tables lost or a damaged chunk "
+        f"skipped); analysed the longest gapless stretch, {tables[start][0] - t0:.3f} to "
+        f"{tables[end - 1][0] + lengths[end - 1] - t0:.3f} s ({sum(lengths[start:end]):.3f} "
+        f"of {sum(lengths):.3f} s of samples)")
+
+
+def _rate_from_stamps(tables: list[tuple]) -> float | None:
+    """Samples per second from the tables' stamps (each the first sample's time): the
+    samples before the last table over the time they span; None for one table."""
+    span = tables[-1][0] - tables[0][0]
+    return sum(len(t[1]) for t in tables[:-1]) / span if span > 0 else None
+
+
 def load_bag(path: Path) -> Recording:
     """Read a recorded bag (directory or ``.mcap``): see the module docstring.
 
@@ -125,11 +160,17 @@ def load_bag(path: Path) -> Recording:
     if len({t[2] for t in tables}) != 1:
         raise RecordingError(f"{path}: {accel}: the tables' channels change during the bag")
     fs, bearing, gear = _info_values(path, info)
-    if fs is None and len(tables) > 1:
-        # Stamps are the first sample's time: the rate is samples before the last table
-        # over the time they span.
-        span = tables[-1][0] - tables[0][0]
-        fs = sum(len(t[1]) for t in tables[:-1]) / span if span > 0 else None
+    announced = fs is not None
+    if not announced:
+        # the median of each pair of tables' rate, which a gap leaves aside
+        rates = [len(a[1]) / (b[0] - a[0]) for a, b in itertools.pairwise(tables)
+                 if b[0] > a[0]]
+        fs = float(np.median(rates)) if rates else None
+    if fs is not None:
+        tables, gaps = _gapless(tables, fs)
+        problems += (gaps,) if gaps else ()
+        if not announced:
+            fs = _rate_from_stamps(tables)
     signal = checked_signal(path, np.concatenate([t[1] for t in tables]))
     speed = shaft_hz = None
     if fs is not None:

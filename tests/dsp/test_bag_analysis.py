@@ -31,8 +31,9 @@ T0_S = 100.0
 NS = "/axle_box_left/"
 
 
-def write_bag(path, signal, geometry, info=True, joints=True, load_channel=None):
-    """Tables of ``signal`` (samples, 3) plus a tachometer column of zeros, and the speed."""
+def write_bag(path, signal, geometry, info=True, joints=True, load_channel=None, lost=()):
+    """Tables of ``signal`` (samples, 3) plus a tachometer column of zeros, and the speed;
+    the tables numbered in ``lost`` left out."""
     table = np.column_stack([signal, np.zeros(len(signal))]).astype(np.float32)
     with BagWriter(path) as writer:
         writer.add_topic(NS + "accel", "sensor_msgs/msg/PointCloud2")
@@ -61,7 +62,8 @@ def write_bag(path, signal, geometry, info=True, joints=True, load_channel=None)
             t0 = T0_S + start / FS
             log_ns = int((t0 + BATCH / FS) * 1e9)
             msg = sample_table.pack(table[start : start + BATCH], t0, "axle_box_left_accel")
-            writer.write(NS + "accel", serialize_message(msg), log_ns)
+            if start // BATCH not in lost:
+                writer.write(NS + "accel", serialize_message(msg), log_ns)
             if joints:
                 state = JointState(
                     name=["pinion", "axle"],
@@ -153,3 +155,27 @@ def test_the_bag_of_a_killed_recorder_is_analysed_as_far_as_readable_with_a_warn
     assert truncated[0].startswith(f"rotor-sim analyze: warning: {mcap_file}: ")
     assert "`rotor-sim bag reindex`" in truncated[0]
     assert load_recording(bag).signal.shape[0] == readable * BATCH
+
+
+def test_a_gap_in_the_tables_is_not_joined_over_the_longest_gapless_stretch_is_analysed(
+    tmp_path, capsys, rng, nj2232
+):
+    # Tables 8 and 9 of 30 lost (a damaged chunk skipped, or a recorder that fell behind):
+    # joined, the samples after the gap sat 2 tables early against the speed and the
+    # pulses, and without accel/info the rate from the stamps' span came out 2/29 low.
+    signal = rng.standard_normal((30 * BATCH, 3))
+    for info in (True, False):
+        bag = tmp_path / f"gap_{info}"
+        write_bag(bag, signal, nj2232, info=info, joints=info, lost=(8, 9))
+        rec = load_recording(bag)
+        assert rec.fs == pytest.approx(FS, rel=1e-9)
+        assert rec.signal == pytest.approx(signal[10 * BATCH :].astype(np.float32))
+        assert rec.shaft_hz == pytest.approx(AXLE_HZ)
+        (warning,) = rec.warnings
+        assert warning == (
+            "1 break(s) in the accel tables' stamps (the first +0.080 s at 0.400 s into the "
+            "recording: tables lost or a damaged chunk skipped); analysed the longest "
+            "gapless stretch, 0.400 to 1.200 s (0.800 of 1.120 s of samples)")
+    assert main(["analyze", str(bag), "--bearing", "rollers=17,roller_diameter=0.034,"
+                 "pitch_diameter=0.225", "--json"]) == 0
+    assert "warning: 1 break(s) in the accel tables' stamps" in capsys.readouterr().err
