@@ -71,35 +71,61 @@ def _speed_per_sample(
 
 
 #: A table that starts further from where the one before it ended than this fraction of
-#: that table's length leaves a gap (tables lost, a damaged chunk skipped) or overlaps one.
+#: that table's length leaves a gap (tables lost, a damaged chunk skipped) or steps back.
 GAP_TOLERANCE = 0.25
 
 
+def _unrepeated(tables: list[tuple]) -> tuple[list[tuple], int]:
+    """The (stamp s, samples, channels) tables without those whose stamp an earlier one
+    had (a table recorded twice), and how many were dropped."""
+    seen: set[float] = set()
+    kept = []
+    for table in tables:
+        if table[0] not in seen:
+            seen.add(table[0])
+            kept.append(table)
+    return kept, len(tables) - len(kept)
+
+
+def _pair_rate(tables: list[tuple]) -> float | None:
+    """Samples per second from successive tables' stamps, where no accel/info gives it: the
+    median over the pairs within GAP_TOLERANCE of the shortest time a sample (a gap only
+    lengthens a pair's); None with no pair that moves forward."""
+    per_sample = [(b[0] - a[0]) / len(a[1]) for a, b in itertools.pairwise(tables)
+                  if b[0] > a[0]]
+    if not per_sample:
+        return None
+    shortest = min(per_sample)
+    return 1.0 / float(np.median([p for p in per_sample
+                                  if p <= shortest * (1.0 + GAP_TOLERANCE)]))
+
+
 def _gapless(tables: list[tuple], fs: float) -> tuple[list[tuple], str | None]:
-    """The longest run of (stamp s, samples, channels) tables, sorted by stamp, each starting
-    where the one before ended (within GAP_TOLERANCE of a table at ``fs`` Hz), and, when
-    that is not all of them, a warning naming the gaps and the stretch kept."""
+    """The longest run of (stamp s, samples, channels) tables, in the order recorded, each
+    starting where the one before ended (within GAP_TOLERANCE of a table at ``fs`` Hz),
+    and, when that is not all of them, a warning naming the breaks and the stretch kept."""
     lengths = [len(t[1]) / fs for t in tables]
-    breaks = [i + 1 for i in range(len(tables) - 1)
-              if abs(tables[i + 1][0] - tables[i][0] - lengths[i]) > GAP_TOLERANCE * lengths[i]]
+    jumps = [b[0] - a[0] - lengths[i] for i, (a, b) in enumerate(itertools.pairwise(tables))]
+    breaks = [i + 1 for i, jump in enumerate(jumps) if abs(jump) > GAP_TOLERANCE * lengths[i]]
     if not breaks:
         return tables, None
     bounds = [0, *breaks, len(tables)]
     start, end = max(itertools.pairwise(bounds), key=lambda r: sum(lengths[r[0]:r[1]]))
-    t0 = tables[0][0]
-    first = breaks[0]
-    jump = tables[first][0] - tables[first - 1][0] - lengths[first - 1]
+    t0, first = tables[0][0], breaks[0]
+    jump = jumps[first - 1]
+    cause = "tables lost or a damaged chunk skipped" if jump > 0 else \
+        "a step back in time: another run, or a clock set back"
     return tables[start:end], (
         f"{len(breaks)} break(s) in the accel tables' stamps (the first {jump:+.3f} s at "
-        f"{tables[first][0] - t0:.3f} s into the recording: tables lost or a damaged chunk "
-        f"skipped); analysed the longest gapless stretch, {tables[start][0] - t0:.3f} to "
+        f"{tables[first][0] - t0:.3f} s into the recording: {cause}); analysed the longest "
+        f"gapless stretch, {tables[start][0] - t0:.3f} to "
         f"{tables[end - 1][0] + lengths[end - 1] - t0:.3f} s ({sum(lengths[start:end]):.3f} "
         f"of {sum(lengths):.3f} s of samples)")
 
 
-def _rate_from_stamps(tables: list[tuple]) -> float | None:
-    """Samples per second from the tables' stamps (each the first sample's time): the
-    samples before the last table over the time they span; None for one table."""
+def _span_rate(tables: list[tuple]) -> float | None:
+    """Samples per second of gapless tables (each stamped at its first sample): the samples
+    before the last table over the time they span; None for one table."""
     span = tables[-1][0] - tables[0][0]
     return sum(len(t[1]) for t in tables[:-1]) / span if span > 0 else None
 
@@ -156,21 +182,18 @@ def load_bag(path: Path) -> Recording:
         raise RecordingError(message if str(path) in message else f"{path}: {message}") from None
     if not tables:
         raise RecordingError(f"{path}: no messages on {accel}")
-    tables.sort(key=lambda t: t[0])
     if len({t[2] for t in tables}) != 1:
         raise RecordingError(f"{path}: {accel}: the tables' channels change during the bag")
     fs, bearing, gear = _info_values(path, info)
-    announced = fs is not None
-    if not announced:
-        # the median of each pair of tables' rate, which a gap leaves aside
-        rates = [len(a[1]) / (b[0] - a[0]) for a, b in itertools.pairwise(tables)
-                 if b[0] > a[0]]
-        fs = float(np.median(rates)) if rates else None
-    if fs is not None:
-        tables, gaps = _gapless(tables, fs)
+    tables, repeated = _unrepeated(tables)
+    if repeated:
+        problems += (f"{repeated} accel table(s) with the stamp of an earlier one dropped",)
+    rate = fs or _pair_rate(tables)
+    if rate is not None:
+        tables, gaps = _gapless(tables, rate)
         problems += (gaps,) if gaps else ()
-        if not announced:
-            fs = _rate_from_stamps(tables)
+    if fs is None and rate is not None:
+        fs = _span_rate(tables) or rate
     signal = checked_signal(path, np.concatenate([t[1] for t in tables]))
     speed = shaft_hz = None
     if fs is not None:

@@ -129,6 +129,53 @@ def segment_length(config: DiagnosisConfig, fs: float, n_samples: int, shaft_hz:
     return max(min(math.ceil(seconds * fs), n_samples), 16)
 
 
+def _bearing_verdicts(
+    chans: np.ndarray,
+    segs: np.ndarray,
+    spectrum: np.ndarray,
+    fs: float,
+    shaft_hz: float,
+    shafts: tuple[float, ...],
+    config: DiagnosisConfig,
+    average: Callable[[str, np.ndarray, float], tuple[np.ndarray, int]] | None,
+) -> tuple[EnvelopeBank, list[Finding]]:
+    """The envelope bank of a window and the bearing verdicts on it (see :func:`analyse`).
+
+    Args:
+        chans: the window, (channels, samples).
+        segs: its segments, (channels, segments, n).
+        spectrum: their rfft.
+        fs, shaft_hz, config, average: as for :func:`analyse`.
+        shafts: the shafts' speeds (Hz) whose harmonics the ``sync`` pre-processing notches.
+    """
+    n = segs.shape[-1]
+    # The bank holds the channels the bearings are judged on only (the live node's
+    # one load channel: a third of the work), in the window's order.
+    rows = None if config.bearing_channels is None else \
+        tuple(sorted(set(config.bearing_channels)))
+    fmax = envelope_fmax(config, shaft_hz)
+    bands = None
+    if config.band_selection == "kurtogram":
+        bands = kurtogram_bands(chans, fs, fmax, config.max_level)  # every channel's
+    lines_cut = None
+    # With the segment as long as the window, CPW sets each bin's magnitude to one
+    # whether its line was cut or not: nothing to do (the live node's 1 s windows).
+    if config.line_removal_db is not None and "cpw" in config.preprocessing \
+            and n < chans.shape[-1]:
+        judged = chans if rows is None else chans[list(rows)]
+        random_part = segments(
+            remove_discrete_lines(judged, config.line_removal_db).astype(np.float32), n)
+        lines_cut = sfft.rfft(random_part - random_part.mean(axis=-1, keepdims=True),
+                              axis=-1)
+    bank = envelope_bank(spectrum if rows is None else spectrum[list(rows)], n, fs, fmax,
+                         shafts, config.max_level, config.preprocessing, bands, lines_cut,
+                         rows)
+    if average is not None:
+        power, windows = average("bank", bank.power, shaft_hz)
+        bank = replace(bank, power=power, averages=effective_averages(segs.shape[-2], windows))
+    return bank, bearing_findings(bank, config, shaft_hz)
+
+
 def analyse(
     x: np.ndarray,
     fs: float,
@@ -178,57 +225,36 @@ def analyse(
     records = ShaftRecords(chans, fs)
     records.compute_ahead([(shaft_hz, False)] * bool(config.polygon_orders)
                           + [(hz, True) for hz in shafts] * (config.gear is not None))
-    segs = segments(chans.astype(np.float32), n)
-    spectrum = sfft.rfft(segs - segs.mean(axis=-1, keepdims=True), axis=-1)
-    findings: list[Finding] = []
-    bank = None
-    if config.bearing is not None:
-        # The bank holds the channels the bearings are judged on only (the live node's
-        # one load channel: a third of the work), in the window's order.
-        rows = None if config.bearing_channels is None else \
-            tuple(sorted(set(config.bearing_channels)))
-        fmax = envelope_fmax(config, shaft_hz)
-        bands = None
-        if config.band_selection == "kurtogram":
-            bands = kurtogram_bands(chans, fs, fmax, config.max_level)  # every channel's
-        lines_cut = None
-        # With the segment as long as the window, CPW sets each bin's magnitude to one
-        # whether its line was cut or not: nothing to do (the live node's 1 s windows).
-        if config.line_removal_db is not None and "cpw" in config.preprocessing \
-                and n < chans.shape[-1]:
-            judged = chans if rows is None else chans[list(rows)]
-            random_part = segments(
-                remove_discrete_lines(judged, config.line_removal_db).astype(np.float32), n)
-            lines_cut = sfft.rfft(random_part - random_part.mean(axis=-1, keepdims=True),
-                                  axis=-1)
-        bank = envelope_bank(spectrum if rows is None else spectrum[list(rows)], n, fs, fmax,
-                             shafts, config.max_level, config.preprocessing, bands, lines_cut,
-                             rows)
+    try:
+        segs = segments(chans.astype(np.float32), n)
+        spectrum = sfft.rfft(segs - segs.mean(axis=-1, keepdims=True), axis=-1)
+        bank, findings = None, []
+        if config.bearing is not None:
+            bank, findings = _bearing_verdicts(chans, segs, spectrum, fs, shaft_hz, shafts, config,
+                                               average)
+        power = hann_power(spectrum, n)
         if average is not None:
-            power, windows = average("bank", bank.power, shaft_hz)
-            bank = replace(bank, power=power, averages=effective_averages(segs.shape[-2], windows))
-        findings += bearing_findings(bank, config, shaft_hz)
-    power = hann_power(spectrum, n)
-    if average is not None:
-        power, _ = average("spectrum", power, shaft_hz)
-    df = fs / n
-    if config.polygon_orders:
-        findings.append(polygon_finding(records, shaft_hz, config, average))
-    if config.gear is not None:
-        # An inner-race defect and a wheel polygon turn with the axle: both load the mesh
-        # once per axle turn or N times, which puts axle-locked sidebands around it. With
-        # either found, only the pinion can speak for the gear.
-        axle_found = any(f.component in (INNER, POLYGON) and f.detected for f in findings)
-        teeth = (config.gear.pinion_teeth, config.gear.gear_teeth)
-        gear_shafts = tuple(zip(shafts, teeth, strict=True))
-        if axle_found:
-            gear_shafts = gear_shafts[:1]
-        findings.append(
-            gear_finding(records, power, df, frequencies[GEAR], gear_shafts, config, average)
-        )
-    order = {c: i for i, c in enumerate(COMPONENTS)}
-    findings.sort(key=lambda f: order[f.component])
-    return Analysis(findings, bank, df, power, shaft_hz)
+            power, _ = average("spectrum", power, shaft_hz)
+        df = fs / n
+        if config.polygon_orders:
+            findings.append(polygon_finding(records, shaft_hz, config, average))
+        if config.gear is not None:
+            # An inner-race defect and a wheel polygon turn with the axle: both load the mesh
+            # once per axle turn or N times, which puts axle-locked sidebands around it. With
+            # either found, only the pinion can speak for the gear.
+            axle_found = any(f.component in (INNER, POLYGON) and f.detected for f in findings)
+            teeth = (config.gear.pinion_teeth, config.gear.gear_teeth)
+            gear_shafts = tuple(zip(shafts, teeth, strict=True))
+            if axle_found:
+                gear_shafts = gear_shafts[:1]
+            findings.append(
+                gear_finding(records, power, df, frequencies[GEAR], gear_shafts, config, average)
+            )
+        order = {c: i for i, c in enumerate(COMPONENTS)}
+        findings.sort(key=lambda f: order[f.component])
+        return Analysis(findings, bank, df, power, shaft_hz)
+    finally:
+        records.close()
 
 
 def diagnose(x: np.ndarray, fs: float, shaft_hz: float, config: DiagnosisConfig) -> list[Finding]:

@@ -12,8 +12,9 @@ excites average out; a polygon, a shape of the wheel, does not).
 """
 
 import functools
+import os
 from collections.abc import Callable, Sequence
-from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor, wait
 from typing import NamedTuple
 
 import numpy as np
@@ -126,8 +127,19 @@ def periodic_tukey(n: int, fraction: float) -> np.ndarray:
     return window
 
 
-#: The worker thread that computes :class:`ShaftRecords` ahead, shared by every window.
+#: The thread that computes :class:`ShaftRecords` ahead, one per process (so one at a time:
+#: the records' caches are written by one thread while the caller waits).
 _AHEAD = ThreadPoolExecutor(max_workers=1, thread_name_prefix="rotor_sim-shaft-records")
+
+
+def _new_worker() -> None:
+    """A forked child's own worker: the parent's thread does not run in it, and its copy of
+    the parent's executor would wait for that thread for ever."""
+    global _AHEAD
+    _AHEAD = ThreadPoolExecutor(max_workers=1, thread_name_prefix="rotor_sim-shaft-records")
+
+
+os.register_at_fork(after_in_child=_new_worker)
 
 
 class ShaftRecords:
@@ -136,14 +148,12 @@ class ShaftRecords:
 
     :meth:`compute_ahead` computes them on a worker thread while the caller goes on (the
     envelope bank): numpy and pocketfft release the GIL, so a free core takes the
-    resampling and the DFTs, about 10 ms of a window on this 2-core machine
-    (``benchmarks/diagnostics_speed.py``: 19 ms a window against 27 ms on one thread).
-    Beside the simulator, which keeps the other core busy, the live node gained nothing
-    (27.5 against 28.2 ms). A record asked for but then not used (the axle gear's, with an
-    inner race or polygon found) costs its DFT on the worker.
+    resampling and the DFTs, about 10 ms of the 26-29 ms a window takes on one thread
+    here (README, "Tests, CI, benchmarks"). A record asked for but then not used (the axle
+    gear's, with an inner race or polygon found) costs its DFT on the worker.
 
     Attributes:
-        chans: the window, (channels, samples); not to be changed while computed ahead.
+        chans: the window, (channels, samples); not to be changed until :meth:`close`.
         fs: its sample rate, Hz (or samples per turn).
     """
 
@@ -160,9 +170,20 @@ class ShaftRecords:
 
     def compute_ahead(self, wanted: Sequence[tuple[float, bool]]) -> None:
         """Start computing :meth:`spectrum` for each ``(shaft_hz, taper)``, in order, on the
-        worker thread; the first call of :meth:`spectrum` waits for all of them (and raises
-        what they raised)."""
-        self._ahead = _AHEAD.submit(lambda: [self._spectrum(*w) for w in wanted])
+        worker thread (while the interpreter shuts down, none: each is then computed when
+        asked for). The first :meth:`spectrum` waits for them and raises the first error
+        among them, if any."""
+        try:
+            self._ahead = _AHEAD.submit(lambda: [self._spectrum(*w) for w in wanted])
+        except RuntimeError:  # "cannot schedule new futures after interpreter shutdown"
+            self._ahead = None
+
+    def close(self) -> None:
+        """Wait for what :meth:`compute_ahead` started, so that nothing reads ``chans`` after
+        this; an error in a record nobody asked for is dropped."""
+        if self._ahead is not None:
+            wait([self._ahead])
+            self._ahead = None
 
     def spectrum(self, shaft_hz: float, taper: bool) -> tuple[np.ndarray, int, float] | None:
         """rfft of the window at :func:`fast_angular_rate` samples per turn of the shaft
@@ -189,7 +210,9 @@ class ShaftRecords:
                 if taper:
                     window, gain = _taper(whole.shape[-1])
                     whole = whole * window
-                record = (sfft.rfft(whole, axis=-1), revs, gain)
+                spectrum = sfft.rfft(whole, axis=-1)
+                spectrum.flags.writeable = False  # shared by every caller
+                record = (spectrum, revs, gain)
             self._spectra[key] = record
         return self._spectra[key]
 

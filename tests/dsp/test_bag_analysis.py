@@ -17,6 +17,7 @@ from sensor_msgs.msg import JointState, TimeReference
 
 from rotor_sim.bag import BagWriter
 from rotor_sim.bag.reader import scan_mcap
+from rotor_sim.bag.recording import _gapless, _pair_rate
 from rotor_sim.cli import main
 from rotor_sim.dsp.io import load_recording
 from rotor_sim.model.kinematics import bearing_frequencies
@@ -31,9 +32,10 @@ T0_S = 100.0
 NS = "/axle_box_left/"
 
 
-def write_bag(path, signal, geometry, info=True, joints=True, load_channel=None, lost=()):
+def write_bag(path, signal, geometry, info=True, joints=True, load_channel=None, lost=(),
+              twice=()):
     """Tables of ``signal`` (samples, 3) plus a tachometer column of zeros, and the speed;
-    the tables numbered in ``lost`` left out."""
+    the tables numbered in ``lost`` left out, those in ``twice`` written twice."""
     table = np.column_stack([signal, np.zeros(len(signal))]).astype(np.float32)
     with BagWriter(path) as writer:
         writer.add_topic(NS + "accel", "sensor_msgs/msg/PointCloud2")
@@ -62,7 +64,7 @@ def write_bag(path, signal, geometry, info=True, joints=True, load_channel=None,
             t0 = T0_S + start / FS
             log_ns = int((t0 + BATCH / FS) * 1e9)
             msg = sample_table.pack(table[start : start + BATCH], t0, "axle_box_left_accel")
-            if start // BATCH not in lost:
+            for _ in range((start // BATCH not in lost) + (start // BATCH in twice)):
                 writer.write(NS + "accel", serialize_message(msg), log_ns)
             if joints:
                 state = JointState(
@@ -160,22 +162,41 @@ def test_the_bag_of_a_killed_recorder_is_analysed_as_far_as_readable_with_a_warn
 def test_a_gap_in_the_tables_is_not_joined_over_the_longest_gapless_stretch_is_analysed(
     tmp_path, capsys, rng, nj2232
 ):
-    # Tables 8 and 9 of 30 lost (a damaged chunk skipped, or a recorder that fell behind):
-    # joined, the samples after the gap sat 2 tables early against the speed and the
-    # pulses, and without accel/info the rate from the stamps' span came out 2/29 low.
+    # Tables 8 and 9 of 30 lost (a damaged chunk skipped, or a recorder that fell behind),
+    # table 20 recorded twice: joined, the samples after the gap sat 2 tables early against
+    # the speed and the pulses, and without accel/info the rate from the stamps' span came
+    # out 2/29 low.
     signal = rng.standard_normal((30 * BATCH, 3))
     for info in (True, False):
         bag = tmp_path / f"gap_{info}"
-        write_bag(bag, signal, nj2232, info=info, joints=info, lost=(8, 9))
+        write_bag(bag, signal, nj2232, info=info, joints=info, lost=(8, 9), twice=(20,))
         rec = load_recording(bag)
         assert rec.fs == pytest.approx(FS, rel=1e-9)
         assert rec.signal == pytest.approx(signal[10 * BATCH :].astype(np.float32))
         assert rec.shaft_hz == pytest.approx(AXLE_HZ)
-        (warning,) = rec.warnings
-        assert warning == (
+        assert rec.warnings == (
+            "1 accel table(s) with the stamp of an earlier one dropped",
             "1 break(s) in the accel tables' stamps (the first +0.080 s at 0.400 s into the "
             "recording: tables lost or a damaged chunk skipped); analysed the longest "
             "gapless stretch, 0.400 to 1.200 s (0.800 of 1.120 s of samples)")
     assert main(["analyze", str(bag), "--bearing", "rollers=17,roller_diameter=0.034,"
                  "pitch_diameter=0.225", "--json"]) == 0
     assert "warning: 1 break(s) in the accel tables' stamps" in capsys.readouterr().err
+
+
+def test_the_rate_without_info_comes_from_the_gapless_pairs_of_tables():
+    # A review: with 3 tables, the last 4 tables late, the median of the pairs' rates
+    # averaged a gapless pair with the gapped one (16 000 Hz for 25 600), every pair then
+    # looked gapped, and the recording came out without a rate.
+    table = np.zeros((BATCH, 3), dtype=np.float32)
+    period = BATCH / FS
+    for stamps, breaks in (([0, 1, 5], 1), ([0, 1, 4, 5, 9], 2)):  # in tables' periods
+        tables = [(T0_S + s * period, table, ("ax", "ay", "az")) for s in stamps]
+        assert _pair_rate(tables) == pytest.approx(FS, rel=1e-9)
+        kept, warning = _gapless(tables, FS)
+        assert kept == tables[:2] and warning.startswith(
+            f"{breaks} break(s) in the accel tables' stamps (the first +")
+    # a second run stamped from a clock set back: the longest run of the two is kept
+    runs = [(T0_S + k * period, table, ("ax",)) for k in (*range(5), *range(-20, -10))]
+    kept, warning = _gapless(runs, FS)
+    assert kept == runs[5:] and "a step back in time: another run" in warning

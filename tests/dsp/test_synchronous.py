@@ -1,11 +1,15 @@
 """Gear and wheel polygon verdicts on the synchronous average (rotor_sim.dsp.synchronous)."""
 
 import math
+import os
+import signal
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
 from scipy.stats import f as fdist
 
+from rotor_sim.dsp import synchronous
 from rotor_sim.dsp.diagnose import analyse_tracked, diagnose
 from rotor_sim.dsp.errors import SignalError
 from rotor_sim.dsp.findings import GEAR, POLYGON, DiagnosisConfig, GearMesh, verdict
@@ -284,6 +288,46 @@ def test_records_computed_ahead_on_the_worker_equal_those_computed_on_demand(rng
         np.testing.assert_array_equal(spectrum, expected)
         assert (revs, gain) == (expected_revs, expected_gain)
     assert gain < 1.0 and revs == math.floor(N / FS * axle_hz)  # tapered, whole turns
+    assert not spectrum.flags.writeable  # shared by every caller
+
+
+def test_records_closed_no_longer_read_the_window(rng):
+    # analyse closes its records however it ends (an error in the bearing part included),
+    # so the caller may reuse its window's array the moment analyse returns.
+    chans = rng.standard_normal((1, N))
+    records = ShaftRecords(chans, FS)
+    records.compute_ahead([(5.0, False)])
+    records.close()
+    expected = ShaftRecords(chans.copy(), FS).spectrum(5.0, False)[0]
+    chans[:] = 0.0
+    np.testing.assert_array_equal(records.spectrum(5.0, False)[0], expected)
+
+
+def test_records_are_computed_where_asked_when_the_worker_takes_no_more(rng, monkeypatch):
+    # While the interpreter shuts down the executor refuses work ("cannot schedule new
+    # futures after interpreter shutdown"): a thread still diagnosing then got a
+    # RuntimeError, not a verdict.
+    stopped = ThreadPoolExecutor(max_workers=1)
+    stopped.shutdown()
+    monkeypatch.setattr(synchronous, "_AHEAD", stopped)
+    records = ShaftRecords(rng.standard_normal((1, N)), FS)
+    records.compute_ahead([(5.0, False)])
+    assert records.spectrum(5.0, False) is not None
+
+
+def test_a_forked_child_has_a_worker_of_its_own(rng):
+    # The parent's worker thread does not run in a fork: the child's first window hung.
+    records = ShaftRecords(rng.standard_normal((1, N)), FS)
+    records.compute_ahead([(5.0, False)])
+    records.close()  # the parent's worker has run
+    pid = os.fork()
+    if pid == 0:  # the child: killed by SIGALRM if it hangs
+        signal.alarm(20)
+        child = ShaftRecords(rng.standard_normal((1, N)), FS)
+        child.compute_ahead([(5.0, False)])
+        os._exit(0 if child.spectrum(5.0, False) is not None else 1)
+    _, status = os.waitpid(pid, 0)
+    assert os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0, status
 
 
 def test_an_error_on_the_worker_is_raised_to_the_caller(rng):
