@@ -5,6 +5,8 @@ import math
 import subprocess
 import sys
 
+import pytest
+
 from rotor_sim.cli import parse
 from rotor_sim.commands.simulator import holds_text, ros_parameters
 
@@ -44,3 +46,32 @@ def test_ros_args_parameters_apply_to_the_node_they_name():
     args = ["--ros-args", "-p", "/ns/sim:speed_kmh:=120.0", "-p", "hop_s:=1.0",
             "--param", "other_node:seed:=3", "-r", "a:=b"]
     assert ros_parameters(args, ("sim", "/ns/sim")) == {"speed_kmh": "120.0", "hop_s": "1.0"}
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    # a review: --duration -1 and nan recorded until killed, -b -1 split at every message,
+    # a bad regex ended in a traceback after the bag's first file was made
+    (["record", "-a", "--duration", "nan"],
+     "argument --duration: 'nan': expected a number at least 0 s (0 = until stopped)"),
+    (["record", "-a", "-b", "-1"], "argument -b/--max-bag-size: '-1': expected a whole "
+     "number at least 0 bytes (0 = one file)"),
+    (["record", "-a", "--queue-depth", "0"],
+     "argument --queue-depth: '0': expected a whole number at least 1"),
+    (["record", "-e", "["], "argument -e/--regex: '[' is not a regular expression: "
+     "unterminated character set at position 0"),
+    # --rate nan and inf ended in tracebacks (the > 0 check let them through)
+    (["play", "bag", "--rate", "nan"], "argument -r/--rate: 'nan': expected a number more "
+     "than 0"),
+    (["play", "bag", "--clock", "-5"],
+     "argument --clock: '-5': expected a number at least 0 Hz (0 = no /clock)"),
+    (["play", "bag", "--remap", "/a:=1bad/x!"], "argument --remap/-m: remap '/a:=1bad/x!': "
+     "/1bad/x! is not a topic name (topic name must not contain characters other than "
+     "alphanumerics, '_', or '/':)"),
+])
+def test_a_bad_option_value_is_refused_naming_the_option_and_its_range(argv, message, capsys,
+                                                                        tmp_path):
+    with pytest.raises(SystemExit) as stop:
+        parse([*argv, *(["-o", str(tmp_path / "bag")] if argv[0] == "record" else [])])
+    assert stop.value.code == 2
+    assert capsys.readouterr().err.splitlines()[-1] == f"rotor-sim {argv[0]}: error: {message}"
+    assert not (tmp_path / "bag").exists()

@@ -2,6 +2,7 @@
 
 import argparse
 import math
+import re
 import signal
 import sys
 from collections.abc import Callable, Iterator
@@ -50,6 +51,40 @@ def check_output(option: str, path: Path, suffixes: tuple[str, ...]) -> str | No
     if not folder.is_dir():
         return f"{option} {path}: no folder {folder}"
     return None
+
+
+def number(low: float, high: float = math.inf, kind: type = float, unit: str = "",
+           low_open: bool = False, meaning: str = "") -> Callable[[str], float]:
+    """An argparse ``type``: a finite ``kind`` (float or int) in [low, high] ((low, high]
+    with ``low_open``); argparse names the option in the error, this the range, the unit
+    and what a special value means (``meaning``, e.g. "0 = no limit")."""
+    def parse(text: str) -> float:
+        try:
+            value = kind(text)
+        except ValueError:
+            value = None
+        inside = value is not None and math.isfinite(value) and (
+            low < value if low_open else low <= value) and value <= high
+        if not inside:
+            bound = f"{'more than' if low_open else 'at least'} {low:g}"
+            within = bound if math.isinf(high) else \
+                f"{'(' if low_open else '['}{low:g}, {high:g}]"
+            kind_name = "a whole number" if kind is int else "a number"
+            raise argparse.ArgumentTypeError(
+                f"{text!r}: expected {kind_name} {within}{' ' + unit if unit else ''}"
+                + (f" ({meaning})" if meaning else ""))
+        return value
+    return parse
+
+
+def pattern(text: str) -> str:
+    """An argparse ``type``: a regular expression, checked to compile."""
+    try:
+        re.compile(text)
+    except re.error as error:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a regular expression: {error}") \
+            from None
+    return text
 
 
 def rpm_to_rad(speed_rpm: float) -> float:

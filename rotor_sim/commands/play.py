@@ -7,34 +7,51 @@ import signal
 import sys
 import threading
 
+from rotor_sim.commands.common import number, pattern
+
 
 def _remap(text: str) -> tuple[str, str]:
+    """``OLD:=NEW`` of ``--remap``: (old, new) absolute topic names, NEW a valid one."""
+    from rclpy.exceptions import NameValidationException
+    from rclpy.validate_full_topic_name import validate_full_topic_name
+
     old, sep, new = text.partition(":=")
     if not sep or not old or not new:
         raise argparse.ArgumentTypeError(f"remap {text!r} is not of the form old:=new")
-    return ("/" + old.lstrip("/"), "/" + new.lstrip("/"))
+    new = "/" + new.lstrip("/")
+    try:
+        validate_full_topic_name(new)
+    except NameValidationException as error:
+        reason = str(error).splitlines()[0].removeprefix("Invalid topic name: ")
+        raise argparse.ArgumentTypeError(f"remap {text!r}: {new} is not a topic name "
+                                         f"({reason})") from None
+    return ("/" + old.lstrip("/"), new)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The ``ros2 bag play`` options users rely on."""
     parser.add_argument("bag", help="bag directory or .mcap file")
-    parser.add_argument("-r", "--rate", type=float, default=1.0, help="playback speed factor")
+    parser.add_argument("-r", "--rate", type=number(0.0, low_open=True), default=1.0,
+                        help="playback speed factor")
     parser.add_argument("-l", "--loop", action="store_true", help="repeat until Ctrl-C")
-    parser.add_argument("--start-offset", type=float, default=0.0, metavar="S",
+    parser.add_argument("--start-offset", type=number(0.0, unit="s"), default=0.0, metavar="S",
                         help="start S seconds into the bag")
-    parser.add_argument("--playback-duration", type=float, default=0.0, metavar="S",
+    parser.add_argument("--playback-duration", default=0.0, metavar="S",
+                        type=number(0.0, unit="s", meaning="0 = the whole bag"),
                         help="play only S seconds of bag time")
     parser.add_argument("--topics", nargs="+", default=None, metavar="TOPIC",
                         help="play only these topics")
     parser.add_argument("--exclude", "--exclude-topics", nargs="+", default=[], metavar="TOPIC",
+                        type=pattern,
                         dest="exclude", help="leave these topics (names or regexes) out")
     parser.add_argument("--remap", "-m", nargs="+", type=_remap, default=[], metavar="OLD:=NEW",
                         help="publish topic OLD as NEW")
-    parser.add_argument("--clock", nargs="?", type=float, const=40.0, default=0.0, metavar="HZ",
+    parser.add_argument("--clock", nargs="?", const=40.0, default=0.0, metavar="HZ",
+                        type=number(0.0, unit="Hz", meaning="0 = no /clock"),
                         help="publish /clock at HZ (default 40 Hz when given without a value)")
     parser.add_argument("-p", "--start-paused", action="store_true",
                         help="start paused (resume with space or the ~/resume service)")
-    parser.add_argument("-d", "--delay", type=float, default=0.0, metavar="S",
+    parser.add_argument("-d", "--delay", type=number(0.0, unit="s"), default=0.0, metavar="S",
                         help="wait S seconds (for subscribers to connect) before playing")
 
 
@@ -48,9 +65,6 @@ def run(args: argparse.Namespace) -> int:
     from rotor_sim.bag.reader import BagReader
     from rotor_sim.nodes.player import PlayerNode, PlayOptions, keyboard_control
 
-    if args.rate <= 0:
-        print(f"rotor-sim play: --rate must be > 0, got {args.rate}", file=sys.stderr)
-        return 2
     options = PlayOptions(
         rate=args.rate, loop=args.loop, start_offset_s=args.start_offset,
         playback_duration_s=args.playback_duration,

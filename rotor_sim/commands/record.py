@@ -7,7 +7,7 @@ import sys
 import time
 from datetime import datetime
 
-from rotor_sim.commands.common import ros_session, spin_until_stopped
+from rotor_sim.commands.common import number, pattern, ros_session, spin_until_stopped
 
 #: Least time ``--duration`` waits for a selected topic to appear, s.
 DISCOVERY_WAIT_S = 10.0
@@ -19,25 +19,32 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--topics", nargs="+", default=[], metavar="TOPIC",
                         help="topics to record (same as the positional list)")
     parser.add_argument("-a", "--all", action="store_true", help="record every topic")
-    parser.add_argument("-e", "--regex", help="record topics whose full name matches")
-    parser.add_argument("-x", "--exclude", help="never record topics whose full name matches")
+    parser.add_argument("-e", "--regex", type=pattern,
+                        help="record topics whose full name matches")
+    parser.add_argument("-x", "--exclude", type=pattern,
+                        help="never record topics whose full name matches")
     parser.add_argument("-o", "--output", help="bag directory (default rosbag2_<date>-<time>)")
     parser.add_argument("--compression", choices=["none", "zstd"], default="none",
                         help="MCAP chunk compression")
-    parser.add_argument("-d", "--max-duration", "--max-bag-duration", type=float, default=0.0,
+    parser.add_argument("-d", "--max-duration", "--max-bag-duration", default=0.0,
+                        type=number(0.0, unit="s", meaning="0 = one file"),
                         dest="max_duration", metavar="S",
                         help="start a new .mcap file every S seconds of recording")
-    parser.add_argument("-b", "--max-bag-size", type=int, default=0, metavar="BYTES",
+    parser.add_argument("-b", "--max-bag-size", default=0, metavar="BYTES",
+                        type=number(0, kind=int, unit="bytes", meaning="0 = one file"),
                         help="start a new .mcap file beyond this size")
-    parser.add_argument("--duration", type=float, default=0.0, metavar="S",
+    parser.add_argument("--duration", default=0.0, metavar="S",
+                        type=number(0.0, unit="s", meaning="0 = until stopped"),
                         help="stop recording S seconds after the first topic is subscribed, "
                         f"or after S (at least {DISCOVERY_WAIT_S:g}) seconds if none appears "
                         "(default: until Ctrl-C / SIGTERM)")
-    parser.add_argument("--chunk-size", type=int, default=1 << 20, metavar="BYTES",
+    parser.add_argument("--chunk-size", default=1 << 20, metavar="BYTES",
+                        type=number(1, kind=int, unit="bytes"),
                         help="MCAP chunk size")
-    parser.add_argument("--flush-interval", type=float, default=1.0, metavar="S",
+    parser.add_argument("--flush-interval", default=1.0, metavar="S",
+                        type=number(0.0, unit="s", meaning="0 = after every message"),
                         help="longest time a message waits in memory before reaching the file")
-    parser.add_argument("--queue-depth", type=int, default=1000,
+    parser.add_argument("--queue-depth", default=1000, type=number(1, kind=int),
                         help="subscription history depth")
     parser.add_argument("--repeat-transient-local", nargs="+", default=[],
                         metavar="TOPIC[=N]", type=repeat_entry,
