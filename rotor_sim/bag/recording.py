@@ -180,8 +180,9 @@ def load_bag(path: Path) -> Recording:
     except BagError as err:  # named once: most name the file or directory at fault already
         message = str(err)
         raise RecordingError(message if str(path) in message else f"{path}: {message}") from None
-    if not tables:
-        raise RecordingError(f"{path}: no messages on {accel}")
+    if not tables:  # what the reader could not read says why (a data file missing, say)
+        raise RecordingError(f"{path}: no messages on {accel}"
+                             + "".join(f"; {problem}" for problem in problems))
     if len({t[2] for t in tables}) != 1:
         raise RecordingError(f"{path}: {accel}: the tables' channels change during the bag")
     fs, bearing, gear = _info_values(path, info)

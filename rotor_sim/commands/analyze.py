@@ -309,13 +309,14 @@ def run(args: argparse.Namespace) -> int:
         recording = load_recording(args.path)
     except SignalError as err:
         return fail(1, str(err))
-    for warning in recording.warnings:
-        print(f"rotor-sim analyze: warning: {warning}", file=sys.stderr)
+    warnings = list(recording.warnings)
     for option, given, own, unit in (("--fs", fs, recording.fs, "Hz"),
                                       ("--shaft-hz", shaft, recording.shaft_hz, "Hz")):
         if given is not None and own is not None and abs(given - own) > 1e-3 * own:
-            print(f"rotor-sim analyze: warning: {option} {given:g} {unit} overrides the "
-                  f"{own:g} {unit} {args.path} gives", file=sys.stderr)
+            warnings.append(f"{option} {given:g} {unit} overrides the {own:g} {unit} "
+                            f"{args.path} gives")
+    for warning in warnings:
+        print(f"rotor-sim analyze: warning: {warning}", file=sys.stderr)
     fs = fs or recording.fs
     speed = shaft if shaft is not None else recording.shaft_speed_hz
     shaft = shaft or recording.shaft_hz
@@ -344,6 +345,8 @@ def run(args: argparse.Namespace) -> int:
             "path": str(args.path),
             "fs_hz": fs,
             "shaft_hz": shaft,
+            "seconds": recording.signal.shape[0] / fs,
+            "warnings": warnings,
             "verdict": verdict(analysis.findings),
             "not_judged": [f.component for f in analysis.findings if not f.judged],
             "findings": [f.as_dict() for f in analysis.findings],
@@ -358,6 +361,6 @@ def run(args: argparse.Namespace) -> int:
             return fail(1, f"--plot {args.plot}: {err}")
         print(f"plot: {args.plot}", file=sys.stderr)
     if not any(f.judged for f in analysis.findings):
-        return fail(1, f"{args.path}: no component could be judged (too short for every one: "
-                    "see each finding's method)")
+        return fail(1, f"{args.path}: no component could be judged (each finding's method "
+                    "says why: too short a record, or too low a sample rate)")
     return 0

@@ -181,7 +181,10 @@ def test_a_gap_in_the_tables_is_not_joined_over_the_longest_gapless_stretch_is_a
             "gapless stretch, 0.400 to 1.200 s (0.800 of 1.120 s of samples)")
     assert main(["analyze", str(bag), "--bearing", "rollers=17,roller_diameter=0.034,"
                  "pitch_diameter=0.225", "--json"]) == 0
-    assert "warning: 1 break(s) in the accel tables' stamps" in capsys.readouterr().err
+    captured = capsys.readouterr()
+    assert "warning: 1 break(s) in the accel tables' stamps" in captured.err
+    out = json.loads(captured.out)  # a script reading the JSON sees what was left out
+    assert out["warnings"] == list(rec.warnings) and out["seconds"] == pytest.approx(0.8)
 
 
 def test_the_rate_without_info_comes_from_the_gapless_pairs_of_tables():
@@ -200,3 +203,13 @@ def test_the_rate_without_info_comes_from_the_gapless_pairs_of_tables():
     runs = [(T0_S + k * period, table, ("ax",)) for k in (*range(5), *range(-20, -10))]
     kept, warning = _gapless(runs, FS)
     assert kept == runs[5:] and "a step back in time: another run" in warning
+
+
+def test_a_bag_whose_data_file_is_missing_says_so(tmp_path, capsys, rng, nj2232):
+    # It said only "no messages on /axle_box_left/accel".
+    bag = tmp_path / "gone"
+    write_bag(bag, rng.standard_normal((4 * BATCH, 3)), nj2232)
+    (bag / "gone_0.mcap").unlink()
+    assert main(["analyze", str(bag)]) == 1
+    assert capsys.readouterr().err.strip().endswith(
+        f"no messages on {NS}accel; {bag / 'gone_0.mcap'}: listed in metadata.yaml but missing")
