@@ -79,12 +79,17 @@ def _within(option: str, text: str, allowed: tuple[float, float], unit: str = ""
 
 
 def _pairs(option: str, text: str, keys: tuple[str, ...], form: str) -> dict[str, str]:
+    """``key=value,...`` of ``option`` as a dict; an item without ``=``, a key not among
+    ``keys`` or one given twice is refused, named."""
     pairs = {}
     for item in text.split(","):
         key, sep, value = item.partition("=")
-        if not sep or key.strip() not in keys or key.strip() in pairs:
-            raise UsageError(f"{option} {text!r}: expected {form}")
-        pairs[key.strip()] = value.strip()
+        key = key.strip()
+        problem = "no '='" if not sep else f"unknown key {key!r} (keys: {', '.join(keys)})" \
+            if key not in keys else f"{key} given twice" if key in pairs else None
+        if problem:
+            raise UsageError(f"{option} {text!r}: {problem}; expected {form}")
+        pairs[key] = value.strip()
     return pairs
 
 

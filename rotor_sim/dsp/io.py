@@ -112,27 +112,51 @@ def _scalar(value: np.ndarray) -> object:
     return item.item() if item.size == 1 else None
 
 
+#: The fields of a recording that are one number or one string each.
+SCALAR_FIELDS = ("fs", "fs_hz", "shaft_hz", "rollers", "roller_diameter", "pitch_diameter",
+                 "contact_angle", "n_balls", "ball_diam_in", "pitch_diam_in",
+                 "contact_angle_deg", "pinion_teeth", "gear_teeth", "load_channel", "unit")
+
+
+def _whole(path: Path, fields: dict, key: str) -> int:
+    """``fields[key]``, a whole number (a float one too, 14.0; 14.7 is refused, not cut)."""
+    value = fields[key]
+    whole = not isinstance(value, bool) and isinstance(value, (int, float)) \
+        and math.isfinite(value) and value == int(value)
+    if not whole:
+        raise RecordingError(f"{path}: field {key} = {value!r} must be a whole number")
+    return int(value)
+
+
 def bearing_from(path: Path, fields: dict) -> BearingGeometry | None:
+    """The bearing a recording's fields give (SI or CWRU's inches), its diameters within
+    the transmission config's ranges (a diameter in mm is refused, as ``--bearing`` does)."""
+    from rotor_sim.model.config import RollerBearingSpec, allowed_range
+
     try:
         if "rollers" in fields:
-            return BearingGeometry(
-                int(fields["rollers"]),
-                float(fields["roller_diameter"]),
-                float(fields["pitch_diameter"]),
-                float(fields.get("contact_angle", 0.0)),
-            )
-        if "n_balls" in fields:
-            return BearingGeometry(
-                int(fields["n_balls"]),
-                float(fields["ball_diam_in"]) * INCH,
-                float(fields["pitch_diam_in"]) * INCH,
-                math.radians(float(fields.get("contact_angle_deg", 0.0))),
-            )
+            count, diameters, angle = _whole(path, fields, "rollers"), {
+                "roller_diameter": float(fields["roller_diameter"]),
+                "pitch_diameter": float(fields["pitch_diameter"])}, \
+                float(fields.get("contact_angle", 0.0))
+        elif "n_balls" in fields:
+            count, diameters, angle = _whole(path, fields, "n_balls"), {
+                "roller_diameter": float(fields["ball_diam_in"]) * INCH,
+                "pitch_diameter": float(fields["pitch_diam_in"]) * INCH}, \
+                math.radians(float(fields.get("contact_angle_deg", 0.0)))
+        else:
+            return None
+        for key, value in diameters.items():
+            low, high = allowed_range(RollerBearingSpec, key)
+            if not low <= value <= high:
+                raise RecordingError(f"{path}: bearing {key} = {value:g} m: expected {low:g} "
+                                     f"to {high:g} m")
+        return BearingGeometry(count, diameters["roller_diameter"], diameters["pitch_diameter"],
+                               angle)
     except KeyError as err:
         raise RecordingError(f"{path}: bearing field {err} missing") from None
     except (GeometryError, TypeError, ValueError) as err:
         raise RecordingError(f"{path}: bearing geometry: {err}") from None
-    return None
 
 
 def _positive(path: Path, fields: dict, key: str) -> float | None:
@@ -165,32 +189,39 @@ def load_npz(path: Path) -> Recording:
         speed = archive["axle_speed_hz"] if wheelset else None
         channels = tuple(str(c) for c in np.atleast_1d(archive["channels"])) \
             if "channels" in archive.files else None
+        shapes = {k: archive[k].shape for k in SCALAR_FIELDS if k in archive.files}
         fields = {k: _scalar(archive[k]) for k in archive.files if k not in (key, "axle_speed_hz")}
+    for name, shape in shapes.items():
+        if math.prod(shape) != 1:
+            raise RecordingError(f"{path}: field {name} must be one value, got shape {shape}")
     fields = {k: v for k, v in fields.items() if v is not None}
-    if "fs_hz" in fields and "fs" not in fields:
-        fields["fs"] = fields["fs_hz"]
+    rate_key = "fs" if "fs" in fields else "fs_hz"
     signal = checked_signal(path, signal)
     shaft_hz = _positive(path, fields, "shaft_hz")
     if speed is not None and "shaft_hz" not in fields:
         speed = np.asarray(speed, dtype=float).ravel()
-        if speed.shape != (signal.shape[0],) or not np.all(np.isfinite(speed) & (speed > 0)):
+        if speed.shape != (signal.shape[0],):
             raise RecordingError(
-                f"{path}: axle_speed_hz must hold one positive speed per sample "
-                f"({signal.shape[0]}), got shape {speed.shape}"
-            )
+                f"{path}: axle_speed_hz must hold one speed per sample ({signal.shape[0]}), "
+                f"got shape {speed.shape}")
+        bad = int(np.count_nonzero(~(np.isfinite(speed) & (speed > 0))))
+        if bad:
+            raise RecordingError(f"{path}: axle_speed_hz holds {bad} NaN, infinite or "
+                                 "non-positive values (a positive speed in Hz per sample)")
         shaft_hz = float(speed.mean())
     else:
         speed = None
     gear = None
     if "pinion_teeth" in fields and "gear_teeth" in fields:
         try:
-            gear = GearMesh(int(fields["pinion_teeth"]), int(fields["gear_teeth"]))
+            gear = GearMesh(_whole(path, fields, "pinion_teeth"),
+                            _whole(path, fields, "gear_teeth"))
         except (SignalError, TypeError, ValueError) as err:
             raise RecordingError(f"{path}: gear: {err}") from None
     return Recording(
         path=path,
         signal=signal,
-        fs=_positive(path, fields, "fs"),
+        fs=_positive(path, fields, rate_key),
         shaft_hz=shaft_hz,
         shaft_speed_hz=speed,
         bearing=bearing_from(path, fields),

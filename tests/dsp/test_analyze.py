@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from rotor_sim.cli import main
+from rotor_sim.commands.analyze import UsageError, parse_bearing
 
 CWRU_OUTER = "cwru_130_outer_12k_DE_0hp.npz"
 BEARING = "rollers=9,roller_diameter=0.00794,pitch_diameter=0.03904,contact_angle=0"
@@ -298,3 +299,12 @@ def test_tooth_counts_outside_the_configs_range_are_refused(cwru_dir, capsys, te
     err = capsys.readouterr().err
     assert f"--gear teeth='{refused}': expected 5 to 500 (the range" in err
     assert err.count("\n") == 1
+
+
+def test_a_misspelt_or_repeated_bearing_key_is_named():
+    # A review: both got only the generic "expected rollers=N,...".
+    with pytest.raises(UsageError, match=r"unknown key 'roller_diam' \(keys: rollers, "
+                       r"roller_diameter, pitch_diameter, contact_angle\); expected rollers="):
+        parse_bearing("rollers=17,roller_diam=0.04,pitch_diameter=0.225")
+    with pytest.raises(UsageError, match=r"rollers given twice; expected"):
+        parse_bearing("rollers=17,rollers=18,roller_diameter=0.04,pitch_diameter=0.225")

@@ -108,6 +108,21 @@ def _wav_bytes() -> bytes:
             "axle_speed_hz",
         ),
         ("badfs.npz", lambda p: np.savez(p, signal=np.ones(50), fs=-1.0), "fs"),
+        # a review: named "fs", ignored as an array, a NaN speed called a wrong shape, 14.7
+        # teeth cut to 14, a bearing in mm taken for metres
+        ("badfshz.npz", lambda p: np.savez(p, signal=np.ones(50), fs_hz=-5.0),
+         r"field fs_hz = -5\.0 must be a positive number"),
+        ("twofs.npz", lambda p: np.savez(p, signal=np.ones(50), fs_hz=[1.0, 2.0]),
+         r"field fs_hz must be one value, got shape \(2,\)"),
+        ("nanspeed.npz",
+         lambda p: np.savez(p, signal=np.ones(50), axle_speed_hz=[5.0] * 49 + [math.nan]),
+         "axle_speed_hz holds 1 NaN, infinite or non-positive values"),
+        ("teeth.npz", lambda p: np.savez(p, signal=np.ones(50), pinion_teeth=14.7,
+                                         gear_teeth=63), "field pinion_teeth = 14.7 must be a "
+         "whole number"),
+        ("mm.npz", lambda p: np.savez(p, signal=np.ones(50), rollers=17, roller_diameter=34.0,
+                                      pitch_diameter=225.0),
+         r"bearing roller_diameter = 34 m: expected 0\.001 to 0\.5 m"),
         # numpy reads what has no NUMPY header as a pickle, and refuses it as one
         ("text.npy", lambda p: p.write_text("time,accel\n0,1\n"), r"not a \.npy file"),
         ("empty.npy", lambda p: p.write_bytes(b""), r"not a \.npy file"),
