@@ -12,7 +12,7 @@ from __future__ import annotations
 import heapq
 import re
 from collections.abc import Callable, Iterable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import BinaryIO
 
@@ -282,6 +282,12 @@ class BagReader:
                 continue
             self.files.append(file_path)
         self._scans = [self._scan(p) for p in self.files]
+        if len(self.files) < len(self.metadata.files):  # counts of what is there to read
+            self.metadata = replace(
+                metadata_from_scans(self._scans, self.path),
+                ros_distro=self.metadata.ros_distro, custom_data=self.metadata.custom_data,
+                compression_format=self.metadata.compression_format,
+                compression_mode=self.metadata.compression_mode)
 
     def __enter__(self) -> BagReader:
         return self

@@ -127,18 +127,16 @@ def periodic_tukey(n: int, fraction: float) -> np.ndarray:
     return window
 
 
-#: The thread that computes :class:`ShaftRecords` ahead, one per process (so one at a time:
-#: the records' caches are written by one thread while the caller waits).
-_AHEAD = ThreadPoolExecutor(max_workers=1, thread_name_prefix="rotor_sim-shaft-records")
-
-
 def _new_worker() -> None:
-    """A forked child's own worker: the parent's thread does not run in it, and its copy of
-    the parent's executor would wait for that thread for ever."""
+    """The thread that computes :class:`ShaftRecords` ahead, one per process (so one record
+    at a time: the records' caches are written by one thread while the caller waits); made
+    again in a forked child, where the parent's thread does not run and its copy of the
+    parent's executor would wait for that thread for ever."""
     global _AHEAD
     _AHEAD = ThreadPoolExecutor(max_workers=1, thread_name_prefix="rotor_sim-shaft-records")
 
 
+_new_worker()
 os.register_at_fork(after_in_child=_new_worker)
 
 
@@ -149,7 +147,7 @@ class ShaftRecords:
     :meth:`compute_ahead` computes them on a worker thread while the caller goes on (the
     envelope bank): numpy and pocketfft release the GIL, so a free core takes the
     resampling and the DFTs, about 10 ms of the 26-29 ms a window takes on one thread
-    here (README, "Tests, CI, benchmarks"). A record asked for but then not used (the axle
+    here (README, session 13). A record asked for but then not used (the axle
     gear's, with an inner race or polygon found) costs its DFT on the worker.
 
     Attributes:

@@ -183,6 +183,23 @@ def test_split_by_duration_and_by_size(tmp_path):
         assert sum(1 for _ in reader.messages()) == 2 * N + 1
 
 
+def test_a_missing_file_of_a_split_bag_is_named_and_the_counts_are_of_the_rest(tmp_path):
+    # A review: `bag info` printed metadata.yaml's counts under "(counts above are what is
+    # readable)" with a file gone, 683 messages where none could be read.
+    path = tmp_path / "split"
+    write_sample_bag(path, max_bag_duration_s=1.0)
+    (path / "split_1.mcap").unlink()
+    with BagReader(path, strict=False) as reader:
+        assert reader.problems == [f"{path / 'split_1.mcap'}: listed in metadata.yaml but "
+                                   "missing"]
+        readable = sum(1 for _ in reader.messages())
+        assert 0 < readable < 2 * N + 1
+        assert reader.metadata.message_count == readable
+        assert sum(t.message_count for t in reader.metadata.topics) == readable
+    with pytest.raises(BagReaderError, match=r"split_1\.mcap: listed in metadata\.yaml but"):
+        BagReader(path)
+
+
 def test_repeated_latched_topic_starts_every_split_file_at_the_split_time(tmp_path):
     # rosbag2 0.33's --repeat-transient-local (its design doc, "Split mode workflow"): the
     # kept message is written again first in each new file, stamped T_last of the file before.
