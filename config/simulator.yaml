@@ -16,7 +16,8 @@
     samples_per_msg: 1024      # samples per accel message (1024 at 25.6 kHz = 40 ms)
     real_time: true            # pace to the node clock (wall, or /clock with use_sim_time)
     max_speedup: 0.0           # real_time false: x wall clock, 0 = as fast as possible;
-                               #   /clock is published and stamps count from 0
+                               #   /clock is published and stamps are simulated time
+                               #   (the first table at settle_s)
     settle_s: 1.0              # start-up transient simulated but not published, s
     duration_s: 0.0            # stop after this much simulated time, s (0 = run until stopped)
     frame_id: ""               # sensor frame ("" = the scenario's sensor.frame_id)

@@ -705,6 +705,8 @@ class DiagnosticsNode(Node):
 
 
 def _text(value: object) -> str:
-    if isinstance(value, list):  # numbers: a missing one is nan, so the list parses
-        return ",".join("nan" if v is None else _text(v) for v in value)
-    return "" if value is None else str(value)
+    """A finding's value as KeyValue text: every missing number is ``nan``, alone or in a
+    list, so a float parser reads each (a review saw '' beside 'nan')."""
+    if isinstance(value, list):
+        return ",".join(_text(v) for v in value)
+    return "nan" if value is None else str(value)

@@ -536,6 +536,12 @@ class SimulatorNode(Node):
         self.dropped_blocks += max(round((block.t0 - expected_t0) / self.block_s), 0)
         origin = self._stamp_origin_s
         stamp = sample_table.seconds_to_stamp(origin + block.t0)
+        if self._clock_pub is not None:  # first: a block is out once its last sample's
+            # time has passed, as from a DAQ (after it, a recorder on /clock logged the
+            # tables at their first sample's time and the pulses up to 40 ms early)
+            end = block.t0 + self.samples_per_msg / self.fs_hz
+            self._published_clock = sample_table.seconds_to_stamp(origin + end)
+            self._clock_pub.publish(ClockMsg(clock=self._published_clock))
         self._accel.publish(sample_table.pack(block.samples, origin + block.t0, self.frame_id))
         self._joints.publish(self.joint_state(block, stamp))
         for pulse in block.pulse_times:
@@ -546,10 +552,6 @@ class SimulatorNode(Node):
             self._pulses.publish(msg)
         self._publish_truth(block.truth, stamp)
         self.blocks += 1
-        if self._clock_pub is not None:
-            end = block.t0 + self.samples_per_msg / self.fs_hz
-            self._published_clock = sample_table.seconds_to_stamp(origin + end)
-            self._clock_pub.publish(ClockMsg(clock=self._published_clock))
 
     def joint_state(self, block: Block, stamp: Time) -> JointState:
         """Pinion and axle at the block's first sample: angle (rad), speed, nominal torque."""

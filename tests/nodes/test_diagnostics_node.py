@@ -645,12 +645,13 @@ def test_a_status_says_no_peak_where_the_fault_line_has_none():
 
 
 def test_key_value_lists_keep_their_positions_with_nan():
-    # A missing harmonic was an empty entry (",3.11,1.06"), which no float parser reads.
+    # A missing harmonic was an empty entry (",3.11,1.06"), which no float parser reads;
+    # a missing margin or threshold was '' beside error_threshold_db's 'nan' (a review).
     from rotor_sim.nodes.diagnostics import _text
 
     assert _text([None, 3.11, 1.06]) == "nan,3.11,1.06"
     assert [float(v) for v in _text([None, 2.0]).split(",")][1] == 2.0
-    assert _text(None) == ""
+    assert _text(None) == "nan" and math.isnan(float(_text(None)))
 
 
 def test_the_command_takes_ros_args_remaps_and_parameters():

@@ -403,7 +403,7 @@ class TestOneRun:
         clock = [sample_table.stamp_to_seconds(m.clock) for m in probe.messages("/clock")]
         assert np.all(np.diff(clock) > 0)
         # A table is out once its last sample is: each table's end time is a /clock value
-        # (published right after the table, on its own topic; the newest may still be on its way).
+        # (published just before the table, on its own topic; the newest may still be on its way).
         ticks = {round(c * FS) for c in clock}
         assert all(round(t0 * FS) + N in ticks for t0 in starts[:-3])
 
