@@ -12,9 +12,8 @@ excites average out; a polygon, a shape of the wheel, does not).
 """
 
 import functools
-import os
 from collections.abc import Callable, Sequence
-from concurrent.futures import Future, ThreadPoolExecutor, wait
+from concurrent.futures import Future, wait
 from typing import NamedTuple
 
 import numpy as np
@@ -31,6 +30,7 @@ from rotor_sim.dsp.findings import (
 )
 from rotor_sim.dsp.line_evidence import line_margins
 from rotor_sim.dsp.order_tracking import angular_resample
+from rotor_sim.worker import Worker
 
 #: Fewest whole revolutions of a gear's shaft for its synchronous average to mean anything.
 MIN_REVOLUTIONS = 4
@@ -127,17 +127,9 @@ def periodic_tukey(n: int, fraction: float) -> np.ndarray:
     return window
 
 
-def _new_worker() -> None:
-    """The thread that computes :class:`ShaftRecords` ahead, one per process (so one record
-    at a time: the records' caches are written by one thread while the caller waits); made
-    again in a forked child, where the parent's thread does not run and its copy of the
-    parent's executor would wait for that thread for ever."""
-    global _AHEAD
-    _AHEAD = ThreadPoolExecutor(max_workers=1, thread_name_prefix="rotor_sim-shaft-records")
-
-
-_new_worker()
-os.register_at_fork(after_in_child=_new_worker)
+#: Computes :class:`ShaftRecords` ahead, one record at a time (the records' caches are
+#: written by one thread while the caller waits).
+_AHEAD = Worker("rotor_sim-shaft-records")
 
 
 class ShaftRecords:
@@ -171,10 +163,7 @@ class ShaftRecords:
         worker thread (while the interpreter shuts down, none: each is then computed when
         asked for). The first :meth:`spectrum` waits for them and raises the first error
         among them, if any."""
-        try:
-            self._ahead = _AHEAD.submit(lambda: [self._spectrum(*w) for w in wanted])
-        except RuntimeError:  # "cannot schedule new futures after interpreter shutdown"
-            self._ahead = None
+        self._ahead = _AHEAD.submit(lambda: [self._spectrum(*w) for w in wanted])
 
     def close(self) -> None:
         """Wait for what :meth:`compute_ahead` started, so that nothing reads ``chans`` after

@@ -24,7 +24,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 SMALL = 1e-6  # |λh| below which φ₁, φ₂ come from their Taylor series
 
@@ -94,15 +93,19 @@ def build_propagator(
         dominance_floor: so are modes less dominant than this fraction (see above).
     """
     n = M.shape[0]
-    minv_k = scipy.linalg.solve(M, K)
-    minv_d = scipy.linalg.solve(M, D)
-    minv_b = scipy.linalg.solve(M, inputs)
+    # numpy.linalg, not scipy.linalg: scipy's LAPACK wrappers hold the GIL, so a propagator
+    # built ahead on a worker thread (Simulation.step) stalled the engine's thread the
+    # whole time (7 -> 510 ms a block beside scipy's eig, 6.4 ms beside numpy's); its eig
+    # is bit-identical here, its inv and solve agree to 4e-12.
+    minv_k = np.linalg.solve(M, K)
+    minv_d = np.linalg.solve(M, D)
+    minv_b = np.linalg.solve(M, inputs)
     A = np.block([[np.zeros((n, n)), np.eye(n)], [-minv_k, -minv_d]])
-    eigenvalues, V = scipy.linalg.eig(A)
+    eigenvalues, V = np.linalg.eig(A)
     is_real = np.abs(eigenvalues.imag) <= 1e-9 * np.maximum(np.abs(eigenvalues), 1.0)
     half = is_real | (eigenvalues.imag > 0)
     weight_all = np.where(is_real, 1.0, 2.0)
-    v_inv_all = scipy.linalg.inv(V)
+    v_inv_all = np.linalg.inv(V)
     b_all = v_inv_all[:, n:] @ minv_b
     C_out = np.block([
         [displacement_rows, np.zeros_like(displacement_rows)],

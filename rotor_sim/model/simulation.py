@@ -21,6 +21,7 @@ about it. The propagator is rebuilt when the speed has changed by ``REBUILD_SPEE
 import dataclasses
 import json
 import math
+from concurrent.futures import Future
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -52,11 +53,19 @@ from rotor_sim.model.sensors import (
     pulse_train,
 )
 from rotor_sim.model.shaft_element import DOFS_PER_NODE, THETA, V, W
+from rotor_sim.worker import Worker
 
 # Relative speed change that triggers a new propagator (about 0.1 s of eigen-decomposition):
 # the speed enters only the gyroscopic and creep damping terms, which change little in 2 %;
 # the angles always follow the exact speed.
 REBUILD_SPEED_CHANGE = 0.02
+#: How far ahead (simulated s) :meth:`Simulation.step` looks along the speed profile for the
+#: next rebuild, to have the worker thread build that propagator meanwhile: built on the
+#: caller's thread, each (0.12 s here) stalled a block, and a 61.7-120 km/h ramp over 5 s
+#: (34 rebuilds) put the live simulator 0.8 s behind real time (a review).
+REBUILD_LOOKAHEAD_S = 1.0
+#: Builds the propagators ahead (LAPACK releases the GIL).
+_PROPAGATORS = Worker("rotor_sim-propagators")
 MAX_LOOP_GAIN = 0.25  # spectral radius of K_t·Y1 allowed for the explicit contact forces
 MESH_POINTS_PER_TOOTH = 256
 #: The kernel's mesh tables keep the orders below the DAQ's alias-free band edge (0.45 x the
@@ -208,6 +217,8 @@ class Simulation:
         self._angles = np.zeros(2)  # pinion, axle (nominal), rad
         self._distance = 0.0
         self._speed = scenario.operation.speed_at(0.0)
+        self._next_build: tuple[float, Future] | None = None  # (speed m/s, its propagator)
+        self._looked_until = -math.inf  # s, how far ahead no rebuild was found
         self._tangents_packed = self._tangent_matrix()
         self._u = self._static_inputs.copy()
         self._u_prev = self._u.copy()
@@ -791,11 +802,9 @@ class Simulation:
             raise ValueError(f"n_samples = {n_samples}: need at least 1")
         ratio = self.scenario.engine.oversampling
         n = n_samples * ratio
-        op = self.scenario.operation
         t = self.time + self.h * np.arange(1, n + 1)
-        speeds = np.array([op.speed_at(x) for x in t[::max(1, n // 64)]])
-        speed = np.interp(t, t[::max(1, n // 64)], speeds)
-        if abs(speed[-1] - self._speed) > REBUILD_SPEED_CHANGE * max(self._speed, 1.0):
+        speed = self._speeds(t)
+        if self._needs_rebuild(speed[-1]):
             self._rebuild(float(speed[-1]))
         axle_rate = speed / self.wheel_radius  # rad/s
         axle_angle = self._angles[1] + np.cumsum(axle_rate) * self.h
@@ -820,6 +829,7 @@ class Simulation:
             )
         self.last_housing_acceleration = acc  # (n, 2) v̈, ẅ at the internal rate, m/s²
         self.time = float(t[-1])
+        self._look_ahead(n)
         self._angles[:] = (pinion_angle[-1], axle_angle[-1])
         self._distance = float(distance[-1])
         channels, tacho_channel = self._sensors
@@ -916,22 +926,58 @@ class Simulation:
             self.scenario = previous
             self._build_contacts()
             raise
-        if scenario.operation != previous.operation:
+        self._next_build, self._looked_until = None, -math.inf  # a new profile or load
+        loads = self._external_loads()
+        loads_r = reduce_vector(self._reduction, loads)
+        speed = scenario.operation.speed_at(self.time)
+        # A new propagator only for a new load or a speed as far off as a rebuild's: a
+        # profile set from the speed it starts at goes on without the 0.1 s of building
+        # that made the live simulator late by 3-6 blocks each time (a review).
+        if not np.array_equal(loads_r, self._loads_r) or self._needs_rebuild(speed):
             q_qdot = _physical_state(self._propagator, self._modal_state())
-            self._loads = self._external_loads()
-            self._loads_r = reduce_vector(self._reduction, self._loads)
-            self._speed = scenario.operation.speed_at(self.time)
+            self._loads, self._loads_r, self._speed = loads, loads_r, speed
             n = self._n_reduced
             self._set_propagator(self._build_propagator(self._speed), q_qdot[:n], q_qdot[n:])
         else:
             self._sampled_mesh = self.sampled_mesh_tables()
 
+    def _speeds(self, t: np.ndarray) -> np.ndarray:
+        """Train speed (m/s) at the internal step times ``t`` (s) of a block: the profile
+        at about 64 of them, interpolated."""
+        op = self.scenario.operation
+        coarse = t[::max(1, len(t) // 64)]
+        return np.interp(t, coarse, np.array([op.speed_at(x) for x in coarse]))
+
+    def _needs_rebuild(self, speed_mps: float) -> bool:
+        return abs(speed_mps - self._speed) > REBUILD_SPEED_CHANGE * max(self._speed, 1.0)
+
+    def _look_ahead(self, n: int) -> None:
+        """Find the speed of the next rebuild if blocks of ``n`` internal steps go on along
+        the profile (the same arithmetic as :meth:`step`), up to REBUILD_LOOKAHEAD_S ahead,
+        and have the worker build its propagator."""
+        if self._next_build is not None or self.time < self._looked_until:
+            return
+        end = self.time
+        while end < self.time + REBUILD_LOOKAHEAD_S:
+            t = end + self.h * np.arange(1, n + 1)
+            speed = float(self._speeds(t)[-1])
+            if self._needs_rebuild(speed):
+                built = _PROPAGATORS.submit(self._build_propagator, speed)
+                self._next_build = None if built is None else (speed, built)
+                return
+            end = float(t[-1])
+        self._looked_until = end
+
     def _rebuild(self, speed_mps: float) -> None:
-        """New propagator at a new speed; the physical state carries over."""
+        """New propagator at a new speed (the worker's, when it built this one ahead); the
+        physical state carries over."""
+        ahead, self._next_build = self._next_build, None
         q_qdot = _physical_state(self._propagator, self._modal_state())
         self._speed = speed_mps
         n = self._n_reduced
-        self._set_propagator(self._build_propagator(speed_mps), q_qdot[:n], q_qdot[n:])
+        propagator = ahead[1].result() if ahead is not None and ahead[0] == speed_mps \
+            else self._build_propagator(speed_mps)
+        self._set_propagator(propagator, q_qdot[:n], q_qdot[n:])
 
     def truth_json(self) -> str:
         """Ground truth at the current speed as a JSON string."""

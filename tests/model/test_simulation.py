@@ -9,11 +9,13 @@ seed paper's §5 (mesh sidebands at the pinion speed, N x axle speed for a polyg
 import dataclasses
 import json
 import math
+import threading
 
 import numpy as np
 import pytest
 from scipy import signal
 
+from rotor_sim.model import simulation
 from rotor_sim.model.config import ConfigError, Transmission, load_transmission
 from rotor_sim.model.kinematics import bearing_frequencies
 from rotor_sim.model.scenario import load_scenario
@@ -284,6 +286,56 @@ def test_speed_ramp_and_mid_run_fault_injection():
     bpfo = bearing_frequencies(sim.bearing_geometry, 90 / 3.6 / (math.pi * 0.92)).bpfo
     assert line_db(freqs, ses, bpfo) > 10
     assert all(np.isfinite(after))
+
+
+class _NoWorker:
+    """A worker that takes nothing: the propagators are then built where they are used."""
+
+    def submit(self, *_):
+        return None
+
+
+def test_propagators_of_a_ramp_are_built_ahead_on_the_worker_and_change_nothing(monkeypatch):
+    # Built on the caller's thread, each rebuild (0.1 s) stalled the live simulator's block,
+    # and a 61.7-100 km/h ramp over 15 s made 85 late blocks (a review); ahead on the
+    # worker the samples must be the same bytes.
+    chosen = dataclasses.replace(scenario("healthy"), operation=dataclasses.replace(
+        scenario("healthy").operation, profile_times=[0.0, 1.0],
+        profile_speeds_kmh=[60.0, 72.0]))  # 20 % in 1 s: 8 rebuilds, each just over 2 %
+    transmission = load_transmission(default_config())
+    runs = {}
+    for ahead in (True, False):
+        if not ahead:
+            monkeypatch.setattr(simulation, "_PROPAGATORS", _NoWorker())
+        sim = Simulation(transmission, chosen)
+        built = []
+
+        def build(speed, made=sim._build_propagator, built=built):
+            built.append(threading.current_thread().name)
+            return made(speed)
+
+        sim._build_propagator = build
+        runs[ahead] = np.concatenate([sim.step(1024).accel for _ in range(30)])
+        assert len(built) == 8 and set(built) == ({"rotor_sim-propagators_0"} if ahead else
+                                                  {threading.current_thread().name})
+    np.testing.assert_array_equal(runs[True], runs[False])
+
+
+def test_a_profile_set_from_the_running_speed_keeps_the_propagator():
+    # Setting a profile live rebuilt the propagator even where it started at the running
+    # speed: 0.1 s of building that made the live simulator late by 3-6 blocks.
+    sim = Simulation(load_transmission(default_config()), scenario("healthy"))
+    sim.step(1024)
+    kept = sim._propagator
+    speed = sim.scenario.operation.speed_kmh
+    sim.reconfigure(dataclasses.replace(sim.scenario, operation=dataclasses.replace(
+        sim.scenario.operation, profile_times=[sim.time, sim.time + 10.0],
+        profile_speeds_kmh=[speed, 1.5 * speed])))
+    assert sim._propagator is kept
+    sim.reconfigure(dataclasses.replace(sim.scenario, operation=dataclasses.replace(
+        sim.scenario.operation, profile_times=None, profile_speeds_kmh=None,
+        speed_kmh=1.1 * speed)))  # 10 % away: a new one
+    assert sim._propagator is not kept
 
 
 def test_impossible_faults_are_refused_before_the_run():
