@@ -282,9 +282,15 @@ class TachometerChannel:
         self._rng = np.random.default_rng(seed)
         self._last: tuple[float, float] | None = None  # (time, angle) of the last sample
 
-    def process(self, t0: float, fs: float, angle: np.ndarray) -> np.ndarray:
-        """Pulse times (s) in a block of shaft angles (rad, non-decreasing) sampled at
-        t0 + i/fs. A pulse fires where the angle crosses phase + 2π·k/pulses_per_rev."""
+    def process(self, t0: float, fs: float, angle: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Pulses in a block of shaft angles (rad, non-decreasing) sampled at t0 + i/fs: a
+        pulse fires where the angle crosses phase + 2π·k/pulses_per_rev.
+
+        Returns:
+            ``(times, turn)``: each pulse's time, s, and whether it is the one of its
+            revolution at the phase itself (k a multiple of pulses_per_rev: the
+            once-per-rev pulse; every pulse with one a revolution).
+        """
         angle = np.asarray(angle, dtype=float)
         t = t0 + np.arange(angle.size) / fs
         if self._last is not None:
@@ -292,20 +298,22 @@ class TachometerChannel:
             angle = np.concatenate([[self._last[1]], angle])
         self._last = (float(t[-1]), float(angle[-1]))
         if angle.size < 2:
-            return np.empty(0)
-        step = 2 * np.pi / self.tachometer.pulses_per_rev
+            return np.empty(0), np.empty(0, dtype=bool)
+        per_rev = self.tachometer.pulses_per_rev
+        step = 2 * np.pi / per_rev
         index = np.floor((angle - self.tachometer.phase) / step)
         cross = np.flatnonzero(index[1:] > index[:-1])
-        times = []
+        times, turn = [], []
         for i in cross:
             for k in range(int(index[i]) + 1, int(index[i + 1]) + 1):
                 target = self.tachometer.phase + k * step
                 frac = (target - angle[i]) / (angle[i + 1] - angle[i])
                 times.append(t[i] + frac * (t[i + 1] - t[i]))
+                turn.append(k % per_rev == 0)
         times = np.array(times)
         if self.tachometer.jitter_s > 0.0 and times.size:
             times = times + self.tachometer.jitter_s * self._rng.standard_normal(times.size)
-        return times
+        return times, np.array(turn, dtype=bool)
 
 
 def pulse_train(pulse_times: np.ndarray, t0: float, fs: float, n: int,

@@ -88,7 +88,8 @@ class Block:
         accel: (n, 3) housing acceleration in the sensor frame (x along the track, y along
             the axle, z up), m/s².
         tacho: (n,) tachometer signal, V (5 V pulses).
-        pulse_times: axle once-per-rev pulse times in this block, s.
+        pulse_times: axle once-per-rev pulse times in this block, s (with a tachometer of
+            several pulses a revolution, ``tacho`` carries them all, this one of each).
         axle_speed_hz: (n,) axle rotation frequency, Hz.
         pinion_angle, axle_angle: (n,) nominal shaft angles, rad.
         truth: active faults with their characteristic frequencies (``ground_truth``).
@@ -838,8 +839,9 @@ class Simulation:
         # direction has no DOF in the 5-DOF model, so it records sensor noise only.
         recorded = [channels[0].process(acc[:, 0]), channels[1].process(np.zeros(n)),
                     channels[2].process(acc[:, 1])]
-        pulses = tacho_channel.process(self.time - (n - 1) * self.h, self.fs_in, axle_angle)
-        tacho = pulse_train(pulses, t0, self.fs_out, n_samples)
+        pulses, turn = tacho_channel.process(self.time - (n - 1) * self.h, self.fs_in,
+                                             axle_angle)
+        tacho = pulse_train(pulses, t0, self.fs_out, n_samples)  # every tooth's pulse
         self._samples_out += n_samples
         axle_hz = axle_rate[ratio - 1::ratio] / (2 * math.pi)
         return Block(
@@ -847,7 +849,7 @@ class Simulation:
             fs_hz=self.fs_out,
             accel=np.column_stack(recorded),
             tacho=tacho,
-            pulse_times=pulses,
+            pulse_times=pulses[turn],
             axle_speed_hz=axle_hz,
             pinion_angle=pinion_angle[ratio - 1::ratio],
             axle_angle=axle_angle[ratio - 1::ratio],

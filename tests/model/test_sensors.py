@@ -130,7 +130,7 @@ def test_once_per_rev_pulse_timing():
     f, fs = 1600 / 60 * 14 / 63, 25600.0
     angle = 2 * np.pi * f * np.arange(int(3 * fs)) / fs + 0.1
     ch = TachometerChannel(Tachometer(), seed=0)
-    times = np.concatenate([ch.process(i * 1000 / fs, fs, angle[i * 1000:(i + 1) * 1000])
+    times = np.concatenate([ch.process(i * 1000 / fs, fs, angle[i * 1000:(i + 1) * 1000])[0]
                             for i in range(int(np.ceil(angle.size / 1000)))])
     expected = (2 * np.pi * np.arange(1, 18) - 0.1) / (2 * np.pi * f)
     assert times.size == 17
@@ -141,12 +141,16 @@ def test_phonic_wheel_jitter_statistics_and_determinism():
     f, fs, teeth = 20.0, 25600.0, 60
     angle = 2 * np.pi * f * np.arange(int(5 * fs)) / fs
     tacho = Tachometer(pulses_per_rev=teeth, jitter_s=2e-6)
-    times = TachometerChannel(tacho, seed=9).process(0.0, fs, angle)
+    times, turn = TachometerChannel(tacho, seed=9).process(0.0, fs, angle)
     ideal = np.arange(1, times.size + 1) / (f * teeth)
     assert times.size == 5 * 20 * 60 - 1
     assert np.std(times - ideal) == pytest.approx(2e-6, rel=0.1)
-    again = TachometerChannel(tacho, seed=9).process(0.0, fs, angle)
+    again, _ = TachometerChannel(tacho, seed=9).process(0.0, fs, angle)
     assert again.tobytes() == times.tobytes()
+    # one pulse of each revolution, the one at the phase, is the once-per-rev pulse: a
+    # review saw a 4-pulse tachometer's every pulse on once_per_rev, read as 4 x the speed
+    # (and 4 x the mesh frequency: a gear ERROR on a healthy run)
+    np.testing.assert_allclose(times[turn], np.arange(1, 5 * 20) / f, atol=2e-5)
 
 
 def test_pulse_train_levels():

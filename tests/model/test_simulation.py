@@ -321,6 +321,20 @@ def test_propagators_of_a_ramp_are_built_ahead_on_the_worker_and_change_nothing(
     np.testing.assert_array_equal(runs[True], runs[False])
 
 
+def test_a_phonic_wheel_gives_every_tooth_on_the_tacho_and_one_pulse_a_revolution():
+    # A review: with 4 pulses a revolution, once_per_rev carried all 4, which the
+    # diagnostics read as 4 x the axle speed (a gear ERROR at 4 x the mesh frequency).
+    sim = Simulation(load_transmission(default_config()),
+                     scenario("healthy", tacho_pulses_per_rev=4))
+    blocks = [sim.step(1024) for _ in range(50)]  # 2 s
+    axle_hz = float(np.mean(np.concatenate([b.axle_speed_hz for b in blocks])))
+    pulses = np.concatenate([b.pulse_times for b in blocks])
+    np.testing.assert_allclose(np.diff(pulses), 1.0 / axle_hz, rtol=1e-3)
+    tacho = np.concatenate([b.tacho for b in blocks])
+    rising = np.count_nonzero((tacho[1:] > 2.5) & (tacho[:-1] <= 2.5))
+    assert abs(rising - 4 * len(pulses)) <= 4  # every tooth, up to a revolution's at the ends
+
+
 def test_a_profile_set_from_the_running_speed_keeps_the_propagator():
     # Setting a profile live rebuilt the propagator even where it started at the running
     # speed: 0.1 s of building that made the live simulator late by 3-6 blocks.
