@@ -61,8 +61,8 @@ from rotor_sim.worker import Worker
 REBUILD_SPEED_CHANGE = 0.02
 #: How far ahead (simulated s) :meth:`Simulation.step` looks along the speed profile for the
 #: next rebuild, to have the worker thread build that propagator meanwhile: built on the
-#: caller's thread, each (0.12 s here) stalled a block, and a 61.7-120 km/h ramp over 5 s
-#: (34 rebuilds) put the live simulator 0.8 s behind real time (a review).
+#: caller's thread, each (0.12-0.2 s here) stalled a block, and a 61.7-100 km/h ramp over
+#: 15 s made 85 late blocks live (a review; none now, benchmarks/speed_ramp.py).
 REBUILD_LOOKAHEAD_S = 1.0
 #: Builds the propagators ahead (LAPACK releases the GIL).
 _PROPAGATORS = Worker("rotor_sim-propagators")
