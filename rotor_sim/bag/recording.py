@@ -24,13 +24,16 @@ AXLE_JOINT = "axle"
 TACHO_FIELD = "tacho"
 
 
-def _accel_topic(path: Path, topics: dict) -> str:
-    """The accelerometer topic of a bag: the PointCloud2 topic named ``accel`` (first sorted)."""
+def _accel_topic(path: Path, topics: dict, problems: list[str]) -> str:
+    """The accelerometer topic of a bag: the PointCloud2 topic named ``accel`` (first sorted);
+    none names the topics there are and what the reader could not read (a data file
+    missing, say)."""
     tables = sorted(name for name, t in topics.items() if t.type == ACCEL_TYPE)
     named = [name for name in tables if name.rsplit("/", 1)[-1] == "accel"]
     if not (named or tables):
         listed = ", ".join(f"{n} ({t.type})" for n, t in sorted(topics.items())) or "none"
-        raise RecordingError(f"{path}: no accelerometer topic ({ACCEL_TYPE}); topics: {listed}")
+        raise RecordingError(f"{path}: no accelerometer topic ({ACCEL_TYPE}); topics: {listed}"
+                             + "".join(f"; {problem}" for problem in problems))
     return (named or tables)[0]
 
 
@@ -146,7 +149,7 @@ def load_bag(path: Path) -> Recording:
 
     try:
         with BagReader(path, strict=False) as reader:
-            accel = _accel_topic(path, reader.topics)
+            accel = _accel_topic(path, reader.topics, reader.problems)
             ns = accel[: -len("accel")]
             names = {
                 accel: PointCloud2,

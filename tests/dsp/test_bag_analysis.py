@@ -212,4 +212,5 @@ def test_a_bag_whose_data_file_is_missing_says_so(tmp_path, capsys, rng, nj2232)
     (bag / "gone_0.mcap").unlink()
     assert main(["analyze", str(bag)]) == 1
     assert capsys.readouterr().err.strip().endswith(
-        f"no messages on {NS}accel; {bag / 'gone_0.mcap'}: listed in metadata.yaml but missing")
+        f"no accelerometer topic (sensor_msgs/msg/PointCloud2); topics: none; "
+        f"{bag / 'gone_0.mcap'}: listed in metadata.yaml but missing")
