@@ -395,7 +395,9 @@ def test_an_info_with_impossible_geometry_is_refused_on_diagnostics_and_stops_ve
                                    "bearing.rollers = 'abc': not a whole number")):
             feeder.publish_info(**bad)
             wait_for(lambda count=count: node.counts["rejected_info"] == count, 5.0, "refusal")
-            verdicts, skipped = watcher.verdicts, node.counts["no_config"]
+            # counted where they are published: a verdict published just before the refusal
+            # may still be on its way to the watcher (one arrived after, in a full-suite run)
+            windows, skipped = node.counts["windows"], node.counts["no_config"]
             feeder.good(60)
             wait_for(lambda words=words, count=count: any(
                 s.level == DiagnosticStatus.WARN and s.message.startswith(words)
@@ -403,7 +405,8 @@ def test_an_info_with_impossible_geometry_is_refused_on_diagnostics_and_stops_ve
                 10.0, "the refusal on /diagnostics")
             wait_for(lambda skipped=skipped: node.counts["no_config"] >= skipped + 3, 10.0,
                      "windows skipped")
-            assert watcher.verdicts == verdicts  # none from the old geometry
+            assert node.counts["windows"] == windows  # none from the old geometry
+        verdicts = watcher.verdicts
         feeder.publish_info()  # a usable one: verdicts again
         wait_for(lambda: node.diagnoser is not None, 5.0, "the diagnoser")
         feeder.good(60)
