@@ -19,24 +19,24 @@ e.g. ``rotor-sim analyze``).
 """
 
 import argparse
-import contextlib
 import dataclasses
 import time
-from collections.abc import Iterator
+from unittest import mock
 
 import numpy as np
 
 from rotor_sim.allocator import keep_freed_memory
+from rotor_sim.dsp import synchronous
 from rotor_sim.dsp.diagnose import Diagnoser
 from rotor_sim.dsp.envelope import squared_envelope_spectrum
 from rotor_sim.dsp.findings import WHEEL_POLYGON_ORDERS, DiagnosisConfig, GearMesh
 from rotor_sim.dsp.indicators import indicators
-from rotor_sim.dsp.synchronous import ShaftRecords
 from rotor_sim.model.channels import CHANNELS, LOAD_CHANNEL
 from rotor_sim.model.config import node_params
 from rotor_sim.model.kinematics import BearingGeometry, bearing_frequencies
 from rotor_sim.nodes import DIAGNOSTICS_NODE
 from rotor_sim.paths import config_dir
+from rotor_sim.worker import NoWorker
 
 FS = 25_600.0
 AXLE_HZ = 1600 / 60 * 14 / 63
@@ -90,17 +90,6 @@ def time_windows(config: DiagnosisConfig, windows: list[np.ndarray], count: int)
             f"over {len(ms)} windows, CPU {np.median(cpu) * 1e3:.1f} ms; verdict {found}")
 
 
-@contextlib.contextmanager
-def one_thread() -> Iterator[None]:
-    """The synchronous records computed where they are used, not ahead on the worker."""
-    ahead = ShaftRecords.compute_ahead
-    ShaftRecords.compute_ahead = lambda self, wanted: None
-    try:
-        yield
-    finally:
-        ShaftRecords.compute_ahead = ahead
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--windows", type=int, default=30, help="windows to time")
@@ -121,7 +110,7 @@ def main() -> None:
     if not keep_freed_memory():
         print("  (not glibc: the allocator keeps its own thresholds)")
     print(f"  live node's set-up:          {time_windows(node, windows, args.windows)}")
-    with one_thread():
+    with mock.patch.object(synchronous, "_AHEAD", NoWorker()):  # the records where used
         print(f"  the same on one thread:      {time_windows(node, windows, args.windows)}")
     print(f"  the same, glibc's defaults:  {defaults}")
     every = dataclasses.replace(node, bearing_channels=None)

@@ -20,6 +20,7 @@ import numpy as np
 from rotor_sim.commands.simulate import make_simulation
 from rotor_sim.model import simulation
 from rotor_sim.nodes.simulator import with_speed
+from rotor_sim.worker import NoWorker
 
 BLOCK = 1024
 START_KMH = 61.7
@@ -27,17 +28,10 @@ START_KMH = 61.7
 RAMPS = ((100.0, 15.0), (100.0, 10.0), (120.0, 5.0))
 
 
-class _CallersThread:
-    """A worker that takes nothing: each propagator is built where it is needed."""
-
-    def submit(self, *_: object) -> None:
-        return None
-
-
 def paced(end_kmh: float, ramp_s: float, ahead: bool) -> str:
     """Late blocks and step times of the ramp plus 1 s, paced in real time."""
     with nullcontext() if ahead else mock.patch.object(simulation, "_PROPAGATORS",
-                                                       _CallersThread()):
+                                                       NoWorker()):
         sim = make_simulation(None, "healthy", START_KMH, 1)
         period = BLOCK / sim.fs_out
         sim.step(BLOCK)

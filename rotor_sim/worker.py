@@ -31,3 +31,12 @@ class Worker:
             return self._executor.submit(task, *args)
         except RuntimeError:  # "cannot schedule new futures after interpreter shutdown"
             return None
+
+
+class NoWorker:
+    """A worker that takes nothing, as a :class:`Worker` does while the interpreter shuts
+    down: each caller does its task itself (the one-thread baseline of the benchmarks)."""
+
+    def submit(self, task: Callable[..., Any], *args: Any) -> None:
+        """Nothing: the caller does ``task(*args)`` itself when it needs it."""
+        return None

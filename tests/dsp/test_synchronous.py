@@ -20,6 +20,7 @@ from rotor_sim.dsp.synchronous import (
     sideband_threshold_db,
     synchronous_orders,
 )
+from rotor_sim.worker import NoWorker
 
 from .conftest import FS, SECONDS, N, T
 
@@ -300,17 +301,10 @@ def test_records_closed_no_longer_read_the_window(rng):
     np.testing.assert_array_equal(records.spectrum(5.0, False)[0], expected)
 
 
-class _StoppedWorker:
-    """The worker while the interpreter shuts down: it takes nothing."""
-
-    def submit(self, *_):
-        return None
-
-
 def test_records_are_computed_where_asked_when_the_worker_takes_no_more(rng, monkeypatch):
     # While the interpreter shuts down the executor refuses work: a thread still diagnosing
     # then got a RuntimeError, not a verdict.
-    monkeypatch.setattr(synchronous, "_AHEAD", _StoppedWorker())
+    monkeypatch.setattr(synchronous, "_AHEAD", NoWorker())
     records = ShaftRecords(rng.standard_normal((1, N)), FS)
     records.compute_ahead([(5.0, False)])
     assert records.spectrum(5.0, False) is not None

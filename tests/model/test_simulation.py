@@ -21,6 +21,7 @@ from rotor_sim.model.kinematics import bearing_frequencies
 from rotor_sim.model.scenario import load_scenario
 from rotor_sim.model.simulation import CageKinematics, Simulation, SimulationError
 from rotor_sim.paths import default_config, scenario_file
+from rotor_sim.worker import NoWorker
 
 FS = 25600.0
 SETTLE = 0.25  # s dropped at the start of each run
@@ -288,13 +289,6 @@ def test_speed_ramp_and_mid_run_fault_injection():
     assert all(np.isfinite(after))
 
 
-class _NoWorker:
-    """A worker that takes nothing: the propagators are then built where they are used."""
-
-    def submit(self, *_):
-        return None
-
-
 def test_propagators_of_a_ramp_are_built_ahead_on_the_worker_and_change_nothing(monkeypatch):
     # Built on the caller's thread, each rebuild (0.1 s) stalled the live simulator's block,
     # and a 61.7-100 km/h ramp over 15 s made 85 late blocks (a review); ahead on the
@@ -306,7 +300,7 @@ def test_propagators_of_a_ramp_are_built_ahead_on_the_worker_and_change_nothing(
     runs = {}
     for ahead in (True, False):
         if not ahead:
-            monkeypatch.setattr(simulation, "_PROPAGATORS", _NoWorker())
+            monkeypatch.setattr(simulation, "_PROPAGATORS", NoWorker())
         sim = Simulation(transmission, chosen)
         built = []
 
