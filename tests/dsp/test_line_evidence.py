@@ -49,6 +49,20 @@ def test_the_fundamental_is_sought_in_the_bins_a_line_within_the_slip_can_peak_i
     assert fundamental(564.2)[1] < 1.0  # 1.7 % high: outside
 
 
+def test_a_comb_without_its_fundamental_reports_the_expected_line_and_its_multiples():
+    # A review (2026-12-17): with no local maximum in the fundamental's window the edge of
+    # the window was reported as the line (CWRU 130's rolling element "at 139.0 Hz" of
+    # 141.1, harmonics none), and the harmonics were sought at its multiples. With a
+    # falling slope over the window there is no line: the expected bin is reported, and
+    # the second harmonic, a line at exactly 2 x 400 bins, is found there (14.8 dB).
+    power = np.ones((1, 2000))
+    power[0, 390:411] = np.linspace(3.0, 2.0, 21)  # no peak within ±6 of bin 400
+    power[0, 800] = 30.0
+    line_bin, _, per_h = comb_evidence(power, 1.0, 400.0, 0.015, 2)
+    assert float(line_bin[0]) == 400.0 and per_h[0, 0] == -np.inf
+    assert per_h[0, 1] == pytest.approx(14.8, abs=0.1)
+
+
 def test_each_line_has_its_own_floor_of_neighbours_within_a_tenth_of_its_frequency():
     # The definition, computed directly: a line's floor is the median of the bins from
     # exclude + 1 to max(10 % of its bin, 8, exclude + 4) on either side. Here four lines of
