@@ -83,6 +83,20 @@ class EnvelopeBank:
     channels: tuple[int, ...]
 
 
+def bank_level(config: DiagnosisConfig, fs: float) -> int:
+    """The band bank's finest level at ``fs`` Hz: ``config.max_level``, or deeper, until its
+    bands are at most ``config.finest_band_hz`` wide.
+
+    A review (2026-12-17): an outer race ringing at 3 kHz, found at 12 kHz in the 2-4 kHz
+    band (12.8 dB), was healthy at 48 kHz (3.9 dB in the whole band), whose level-2 bands
+    are 6 kHz wide and the lowest of them, reaching below 2·fmax, left out.
+    """
+    level = config.max_level
+    if config.finest_band_hz is not None:
+        level = max(level, math.ceil(math.log2(fs / 2 / config.finest_band_hz) - 1e-9))
+    return level
+
+
 def band_counts(max_level: int) -> list[int]:
     """Bands per level of the 1/3-binary tree: 1, 2, 3, 4, 6, 8, ... up to 2**max_level."""
     return sorted({c for k in range(max_level + 1) for c in (2**k, 3 * 2 ** (k - 1) if k else 1)})

@@ -18,6 +18,7 @@ from scipy import fft as sfft
 
 from rotor_sim.dsp.bearing_findings import (
     EnvelopeBank,
+    bank_level,
     bearing_findings,
     effective_averages,
     envelope_bank,
@@ -168,7 +169,7 @@ def _bearing_verdicts(
         lines_cut = sfft.rfft(random_part - random_part.mean(axis=-1, keepdims=True),
                               axis=-1)
     bank = envelope_bank(spectrum if rows is None else spectrum[list(rows)], n, fs, fmax,
-                         shafts, config.max_level, config.preprocessing, bands, lines_cut,
+                         shafts, bank_level(config, fs), config.preprocessing, bands, lines_cut,
                          rows)
     if average is not None:
         power, windows = average("bank", bank.power, shaft_hz)
@@ -307,6 +308,8 @@ def analyse_tracked(
     if not varying:
         return analyse(chans.T, fs, float(np.mean(shaft_hz)), config, average)
     resampled, per_rev, mean_hz = angular_resample(chans, fs, shaft_hz, tacho_times)
+    if config.finest_band_hz is not None:  # in orders, as the window now is
+        config = replace(config, finest_band_hz=config.finest_band_hz / mean_hz)
     return _orders_to_hz(analyse(resampled.T, float(per_rev), 1.0, config, average), mean_hz)
 
 

@@ -83,6 +83,10 @@ class DiagnosisConfig:
             and long enough for the lowest characteristic frequency (see
             :func:`~rotor_sim.dsp.diagnose.segment_length`).
         max_level: finest kurtogram level of the band bank (2**max_level bands).
+        finest_band_hz: the bank goes deeper than ``max_level`` where its finest bands
+            would be wider than this, Hz (:func:`~rotor_sim.dsp.bearing_findings.bank_level`):
+            at rates above 25.6 kHz, whose level 2 is 3.2 kHz wide, so a 48 kHz recording is
+            offered the bands a 12 kHz one is. None: ``max_level`` alone.
         sideband_orders: sidebands ±n·f_shaft, n = 1..sideband_orders, around each mesh
             harmonic: the family a localized tooth fault fills (the gear verdict's evidence).
         sideband_detect_db: least margin of the sideband family's TSA energy over its noise
@@ -124,6 +128,7 @@ class DiagnosisConfig:
     error_db: float = 12.0
     segment_s: float | None = None
     max_level: int = 2
+    finest_band_hz: float | None = 3200.0
     sideband_orders: int = 10
     sideband_detect_db: float = 11.0
     preprocessing: tuple[str, ...] = ("cpw",)
@@ -153,6 +158,9 @@ class DiagnosisConfig:
             raise SignalError(
                 f"line_removal_db = {self.line_removal_db!r}: must lie in [3, 40] dB (or None)"
             )
+        if self.finest_band_hz is not None and not self.finest_band_hz > 0:
+            raise SignalError(f"finest_band_hz = {self.finest_band_hz!r}: must be positive "
+                              "(or None)")
         if self.segment_s is not None and not self.segment_s > 0:
             raise SignalError(f"segment_s = {self.segment_s!r}: must be positive (or None)")
         if any(int(n) != n or n < 1 for n in self.polygon_orders):

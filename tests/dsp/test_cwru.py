@@ -60,7 +60,8 @@ def _required(label: str, grade: str) -> bool:
 # of DESIGN.md §7), and the fast kurtogram's band (Antoni 2007) without and with CPW, its
 # lines not cut first (DiagnosisConfig.line_removal_db).
 BASELINES = {
-    "full-band envelope, raw": DiagnosisConfig(preprocessing=("raw",), max_level=0),
+    "full-band envelope, raw": DiagnosisConfig(preprocessing=("raw",), max_level=0,
+                                               finest_band_hz=None),
     "kurtogram band, raw": DiagnosisConfig(
         preprocessing=("raw",), band_selection="kurtogram", max_level=6
     ),

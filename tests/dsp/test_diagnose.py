@@ -26,7 +26,7 @@ from rotor_sim.dsp.findings import (
     Level,
     verdict,
 )
-from rotor_sim.model.kinematics import bearing_frequencies
+from rotor_sim.model.kinematics import BearingGeometry, bearing_frequencies
 
 from .conftest import FS, SECONDS, N, T, impacts
 
@@ -374,3 +374,30 @@ def test_bearing_channels_in_any_order_give_the_same_findings(rng, nj2232):
              for channels in ((0, 2), (2, 0), (2, 0, 2))]
     assert found[0] == found[1] == found[2]
     assert {f.channel for f in found[0]} == {0}
+
+
+@pytest.mark.parametrize("finest_band_hz", [3200.0, None])
+def test_a_higher_sample_rate_offers_the_bands_a_lower_one_does(rng, finest_band_hz):
+    # A review (2026-12-17): an outer race of a 6205 at 25 Hz ringing a 3 kHz resonance, 1 %
+    # jitter, was found at 12 kHz in the 2-4 kHz band and called healthy at 48 kHz, whose
+    # level-2 bands are 6 kHz wide (the lowest, reaching below 2·fmax, left out). The bank
+    # now goes as deep as 3.2 kHz bands (DiagnosisConfig.finest_band_hz): the same verdict
+    # and band at both rates; without that, the miss at 48 kHz.
+    from scipy.signal import decimate  # the test's reference resampler
+
+    fs, seconds = 48_000.0, 4.0
+    n = int(fs * seconds)
+    bearing = BearingGeometry(9, 0.00794, 0.03904)
+    bpfo = bearing_frequencies(bearing, 25.0).bpfo
+    x = (impacts(n, fs, bpfo, 3000.0, 0.35, rng, damping_per_s=942.0)
+         + 0.3 * rng.standard_normal(n))
+    config = DiagnosisConfig(bearing=bearing, finest_band_hz=finest_band_hz)
+    high = {f.component: f for f in diagnose(x, fs, 25.0, config)}[OUTER]
+    low = {f.component: f for f in diagnose(decimate(x, 4, ftype="fir"), fs / 4, 25.0,
+                                            config)}[OUTER]
+    assert low.detected and low.band_hz[1] <= 4000.0
+    if finest_band_hz is None:
+        assert not high.detected and high.band_hz == (0.0, 24000.0)
+    else:
+        assert high.detected and high.band_hz == pytest.approx(low.band_hz, abs=1.0)
+        assert high.margin_db == pytest.approx(low.margin_db, abs=1.5)
