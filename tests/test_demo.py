@@ -56,7 +56,11 @@ def test_demo_records_judges_and_plots_an_outer_race_spall(tmp_path):
             log_times.append(log_time_ns * 1e-9)
             widths.append(msg.width)
         topics = {c.topic for c in reader.connections}
+        first_log_s = min(t for _, t, _ in reader.messages()) * 1e-9
     assert len(stamps) == round(DURATION_S * FS_HZ / SAMPLES)
+    # The clock waits for the simulator's engine (its accel/info): a fresh clone's first
+    # run, compiling it, had put 4.6-16.5 s of /clock before the first table (a review)
+    assert log_times[0] - first_log_s < 0.5, (first_log_s, log_times[0])
     assert set(widths) == {SAMPLES}
     np.testing.assert_allclose(np.diff(stamps), SAMPLES / FS_HZ, atol=1e-6)
     # logged on the demo's /clock, not wall time: a table goes out once the clock passed its

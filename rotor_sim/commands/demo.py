@@ -140,7 +140,7 @@ def make_pacer(context: Context, namespace: str) -> Node:
     from sensor_msgs.msg import JointState
 
     from rotor_sim.nodes import sample_table
-    from rotor_sim.nodes.qos import CLOCK_QOS, DATA_QOS
+    from rotor_sim.nodes.qos import CLOCK_QOS, DATA_QOS, LATCHED_QOS
 
     class Pacer(Node):
         def __init__(self) -> None:
@@ -150,9 +150,14 @@ def make_pacer(context: Context, namespace: str) -> Node:
             self.last_stamp_s: float | None = None
             self.block_s: float | None = None  # table duration, from the first two stamps
             self.verdict_ends: list[float] = []
+            self.engine_ready = False  # the simulator's accel/info: its engine built, settled
+            self.create_subscription(DiagnosticStatus, "accel/info", self._on_info, LATCHED_QOS)
             self.create_subscription(JointState, "joint_states", self._on_joints, DATA_QOS)
             self.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics,
                                      DATA_QOS)
+
+        def _on_info(self, msg: DiagnosticStatus) -> None:
+            self.engine_ready = True
 
         def _on_joints(self, msg: JointState) -> None:
             stamp = sample_table.stamp_to_seconds(msg.header.stamp)
@@ -215,9 +220,14 @@ def record_run(
         with Supervisor(children, on_line=log) as supervisor:
             # The run starts when every consumer listens: diagnostics and recorder on the
             # tables, the recorder on the verdicts (the demo listens too), the simulator on
-            # /clock (rclpy's TimeSource with use_sim_time).
+            # /clock (rclpy's TimeSource with use_sim_time), and once the simulator has
+            # built and settled its engine (its accel/info): it subscribes to /clock before
+            # that, and a fresh clone's first run compiles the engine for 10-16 s, which the
+            # clock ran through in real time (a review's 10 s demo bag began 16.5 s before
+            # its first table).
             def ready() -> bool:
-                return (pacer.subscribed("accel") >= 2 and pacer.subscribed("joint_states") >= 3
+                return (pacer.engine_ready and pacer.subscribed("accel") >= 2
+                        and pacer.subscribed("joint_states") >= 3
                         and pacer.subscribed("/diagnostics") >= 2
                         and pacer.subscribed("envelope_spectrum") >= 1
                         and pacer.subscribed("/clock") >= 1)
