@@ -50,17 +50,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--bearing-channel", metavar="NAME|N",
         help="channel the bearings are judged on, the one along their load: a name the file "
         "gives (az) or an index from 0 (default: the file's load_channel, else every channel)")
-    parser.add_argument("--json", action="store_true", help="print the findings as JSON")
+    parser.add_argument("--json", action="store_true",
+                        help="print the findings as JSON (margins in dB: 10·log10 of a power "
+                        "ratio over the local noise floor)")
     parser.add_argument("--plot", metavar="OUT.png", help="write spectrum and envelope spectrum")
 
 
-def _positive(option: str, text: str, form: str = "a positive number") -> float:
+#: The largest sample rate and shaft speed taken, Hz: a speed typed in rpm (1797 for CWRU's
+#: 29.95 Hz) or a rate in a wrong unit is refused with its option named, not analysed.
+MAX_FS_HZ = 1e7
+MAX_SHAFT_HZ = 1000.0  # 60 000 rev/min
+
+
+def _positive(option: str, text: str, high: float, unit: str = "Hz") -> float:
+    """``text`` as a number in (0, high], else a UsageError naming ``option`` and the range."""
     try:
         value = float(text)
     except ValueError:
-        raise UsageError(f"{option} {text!r}: expected {form}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise UsageError(f"{option} {text!r}: expected {form}")
+        value = math.nan
+    if not 0 < value <= high:
+        hint = " (a speed in Hz: rpm / 60)" if option == "--shaft-hz" and value > high else ""
+        raise UsageError(f"{option} {text!r}: expected a number above 0 and at most "
+                         f"{high:g} {unit}{hint}")
     return value
 
 
@@ -301,8 +312,9 @@ def run(args: argparse.Namespace) -> int:
         return code
 
     try:
-        fs = None if args.fs is None else _positive("--fs", args.fs, "HZ > 0")
-        shaft = None if args.shaft_hz is None else _positive("--shaft-hz", args.shaft_hz, "HZ > 0")
+        fs = None if args.fs is None else _positive("--fs", args.fs, MAX_FS_HZ)
+        shaft = None if args.shaft_hz is None else _positive("--shaft-hz", args.shaft_hz,
+                                                             MAX_SHAFT_HZ)
         bearing = None if args.bearing is None else parse_bearing(args.bearing)
         gear = None if args.gear is None else parse_gear(args.gear)
         orders = None if args.polygon_orders is None else parse_orders(args.polygon_orders)
@@ -344,7 +356,10 @@ def run(args: argparse.Namespace) -> int:
     try:
         analysis = analyse_tracked(recording.signal, fs, config, speed)
     except SignalError as err:
-        return fail(1, f"{args.path}: {err}")
+        given = [f"{option} {text}" for option, text in (("--fs", args.fs),
+                                                          ("--shaft-hz", args.shaft_hz))
+                 if text is not None]
+        return fail(1, f"{args.path}: {err}" + (f" (with {', '.join(given)})" if given else ""))
     if args.json:
         out = {
             "path": str(args.path),

@@ -74,6 +74,8 @@ def test_csv_with_options_and_gear(tmp_path, capsys):
         (["--gear", "14,63"], "--gear"),
         (["--fs", "fast"], "--fs"),
         (["--shaft-hz", "-3"], "--shaft-hz"),
+        (["--shaft-hz", "1797"], "rpm / 60"),  # CWRU's rpm typed for its 29.95 Hz (a review)
+        (["--fs", "1e308"], "--fs"),  # had been "window of 0.000 s is too short"
         (["--polygon-orders", "1,x"], "--polygon-orders"),
         # isdigit() but not int(): a traceback once the general ValueError catch went
         (["--bearing", "rollers=\u00b2,roller_diameter=0.01,pitch_diameter=0.04"], "--bearing"),
@@ -92,6 +94,14 @@ def test_bad_options_give_one_line_and_exit_2(cwru_dir, capsys, extra, option):
     assert err.count("\n") == 1
     assert option in err
     assert "Traceback" not in err
+
+
+def test_a_speed_too_high_for_the_rate_names_the_option_given(cwru_dir, capsys):
+    # 900 Hz is a speed, but 3 harmonics of its BPFI lie far above 6 kHz: the analysis
+    # refuses it, and the error says which of the given options made it so.
+    assert main(["analyze", str(cwru_dir / CWRU_OUTER), "--shaft-hz", "900"]) == 1
+    err = capsys.readouterr().err
+    assert "too low for envelope analysis" in err and "(with --shaft-hz 900)" in err
 
 
 def test_missing_rate_for_npy_names_the_option(tmp_path, capsys):
