@@ -34,6 +34,9 @@ def test_demo_records_judges_and_plots_an_outer_race_spall(tmp_path):
     verdict = next(line for line in result.stdout.splitlines()
                    if line.strip().startswith("bearing_outer_race"))
     assert verdict.split()[1] in ("WARN", "ERROR") and verdict.split()[2] == "yes"
+    cage = next(line for line in result.stdout.splitlines()
+                if line.strip().startswith("bearing_cage"))  # 1 s windows cannot judge it
+    assert "not judged" in cage and "neither healthy nor faulty" in cage, cage
     assert "found: bearing_outer_race; injected: bearing_outer_race -> MATCHES" in result.stdout
     whole = next(line for line in result.stdout.splitlines()
                  if line.startswith("whole recording"))

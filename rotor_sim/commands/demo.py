@@ -356,9 +356,11 @@ def verdict_report(verdicts: list, truth: dict) -> tuple[str, bool]:
     lines = [f"live diagnostics verdict (window ending at {end} s), against ground_truth/faults:",
              f"  {'component':<26}{'level':<7}{'injected':<10}message"]
     injected = injected_components(truth)
-    for component, (level, message, _values) in last.items():
+    for component, (level, message, values) in last.items():
         mark = "" if (component in injected) == (level in (1, 2)) \
             else "   <-- differs from the ground truth"
+        if values.get("judged") == "False":
+            mark = "   <-- neither healthy nor faulty"
         lines.append(f"  {component:<26}{LEVELS.get(level, level):<7}"
                      f"{'yes' if component in injected else 'no':<10}{message}{mark}")
     line, agree = match_line([c for c, (level, _, _) in last.items() if level in (1, 2)], truth)

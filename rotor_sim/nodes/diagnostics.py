@@ -636,10 +636,12 @@ class DiagnosticsNode(Node):
             message += (f"; its own line {line}, needs "
                         f"{finding.fundamental_threshold_db:.1f}")
         message += ")"
-        if finding.method.startswith("unresolved"):
-            message = f"OK: {finding.method}"
+        if not finding.judged:
+            # level OK: the live 1 s windows never resolve the cage at low speed, and a WARN
+            # in every window would be an alarm nobody can clear; the message says so
+            message = f"not judged ({finding.method})"
         values = {k: _text(v) for k, v in d.items() if k not in ("component", "level")}
-        values.update(channel_name=self.channels[finding.channel],
+        values.update(channel_name=self.channels[finding.channel] if finding.judged else "",
                       error_threshold_db=f"{error_db:.2f}", shaft_hz=f"{shaft_hz:.4f}",
                       window_end_s=f"{end_s:.4f}")
         return DiagnosticStatus(level=bytes([int(finding.level)]), name=finding.component,

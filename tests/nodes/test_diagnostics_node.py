@@ -102,6 +102,11 @@ def test_healthy_stream_stays_ok_on_every_component():
         assert float(outer["shaft_hz"]) == pytest.approx(AXLE_HZ, abs=0.01)
         # judged on the load channel, named as the sample table's field
         assert (outer["channel"], outer["channel_name"]) == ("2", "az")
+        # The cage's 2.5 Hz line needs about 4 s segments: in 1 s windows it is not judged,
+        # and says so rather than "OK" on a channel it was never looked at on (a review)
+        cage = by_name["bearing_cage"]
+        assert cage.message.startswith("not judged (unresolved: needs segments of"), cage.message
+        assert (values(cage)["judged"], values(cage)["channel_name"]) == ("False", "")
     assert counts["windows"] >= 12
     assert sum(counts[k] for k in ("rejected_layout", "rejected_empty", "rejected_non_finite",
                                    "rejected_rate", "no_speed", "signal_error")) == 0
