@@ -7,6 +7,7 @@ import json
 import math
 import re
 import sys
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -46,6 +47,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--polygon-orders", metavar="N,N,...",
         help="wheel polygon orders to look for, or none (default: 1-3 and 18-24 when the "
         "recording gives an axle speed, as rotor-sim's do; none otherwise)")
+    parser.add_argument(
+        "--preprocessing", metavar="M,M,...",
+        help="removals of the deterministic part before the envelope: cpw (cepstral "
+        "pre-whitening, default), sync (the shaft harmonics notched: keeps a strictly "
+        "periodic impact train, as a signal generator makes, which cpw takes for lines), raw "
+        "(none); several are each tried")
     parser.add_argument(
         "--bearing-channel", metavar="NAME|N",
         help="channel the bearings are judged on, the one along their load: a name the file "
@@ -177,6 +184,18 @@ def parse_orders(text: str) -> tuple[int, ...]:
     return tuple(int(t) for t in items)
 
 
+PREPROCESSING = ("cpw", "sync", "raw")
+
+
+def parse_preprocessing(text: str) -> tuple[str, ...]:
+    """``M,M,...`` of :data:`PREPROCESSING` → the envelope bank's pre-processings."""
+    items = tuple(t.strip().lower() for t in text.split(","))
+    if not all(t in PREPROCESSING for t in items) or len(set(items)) != len(items):
+        raise UsageError(f"--preprocessing {text!r}: expected one or more of "
+                         f"{', '.join(PREPROCESSING)}, each once (e.g. cpw,sync)")
+    return items
+
+
 #: What each component's expected frequency is (the polygon's order N comes from its method).
 LINE_NAMES = {"gear": "mesh", "bearing_outer_race": "BPFO", "bearing_inner_race": "BPFI",
               "bearing_rolling_element": "2xBSF", "bearing_cage": "FTF"}
@@ -275,17 +294,20 @@ def plot(analysis: Analysis, config: DiagnosisConfig, out_path: str,
 
 def recording_config(recording: Recording, bearing: BearingGeometry | None = None,
                      gear: GearMesh | None = None, orders: tuple[int, ...] | None = None,
-                     channel: int | None = None) -> DiagnosisConfig:
+                     channel: int | None = None,
+                     preprocessing: tuple[str, ...] | None = None) -> DiagnosisConfig:
     """What ``rotor-sim analyze`` looks for in a recording, unless given: its own bearing
-    and gear, the wheel polygon orders on a wheelset, the bearings on its load channel."""
+    and gear, the wheel polygon orders on a wheelset, the bearings on its load channel,
+    after the default pre-processing."""
     from rotor_sim.dsp.findings import WHEEL_POLYGON_ORDERS, DiagnosisConfig
 
     if orders is None:
         orders = WHEEL_POLYGON_ORDERS if recording.wheelset else ()
     channel = recording.load_channel if channel is None else channel
-    return DiagnosisConfig(bearing=bearing or recording.bearing, gear=gear or recording.gear,
-                           polygon_orders=orders,
-                           bearing_channels=None if channel is None else (channel,))
+    config = DiagnosisConfig(bearing=bearing or recording.bearing, gear=gear or recording.gear,
+                             polygon_orders=orders,
+                             bearing_channels=None if channel is None else (channel,))
+    return config if preprocessing is None else replace(config, preprocessing=preprocessing)
 
 
 def analyse_recording(recording: Recording) -> tuple[Analysis, DiagnosisConfig]:
@@ -318,6 +340,8 @@ def run(args: argparse.Namespace) -> int:
         bearing = None if args.bearing is None else parse_bearing(args.bearing)
         gear = None if args.gear is None else parse_gear(args.gear)
         orders = None if args.polygon_orders is None else parse_orders(args.polygon_orders)
+        preprocessing = None if args.preprocessing is None else \
+            parse_preprocessing(args.preprocessing)
     except UsageError as err:
         return fail(2, str(err))
     if args.plot and (problem := check_output("--plot", Path(args.plot), IMAGE_SUFFIXES)):
@@ -350,7 +374,7 @@ def run(args: argparse.Namespace) -> int:
                                     recording.signal.shape[1])
         except UsageError as err:
             return fail(2, str(err))
-    config = recording_config(recording, bearing, gear, orders, channel)
+    config = recording_config(recording, bearing, gear, orders, channel, preprocessing)
     if not config.components():
         return fail(2, f"--bearing {BEARING_FORM} (or --gear {GEAR_FORM}) is needed")
     try:

@@ -77,6 +77,8 @@ def test_csv_with_options_and_gear(tmp_path, capsys):
         (["--shaft-hz", "1797"], "rpm / 60"),  # CWRU's rpm typed for its 29.95 Hz (a review)
         (["--fs", "1e308"], "--fs"),  # had been "window of 0.000 s is too short"
         (["--polygon-orders", "1,x"], "--polygon-orders"),
+        (["--preprocessing", "cpw,whiten"], "--preprocessing"),
+        (["--preprocessing", "cpw,cpw"], "--preprocessing"),
         # isdigit() but not int(): a traceback once the general ValueError catch went
         (["--bearing", "rollers=\u00b2,roller_diameter=0.01,pitch_diameter=0.04"], "--bearing"),
         (["--gear", "teeth=\u00b2,63"], "--gear"),
@@ -102,6 +104,27 @@ def test_a_speed_too_high_for_the_rate_names_the_option_given(cwru_dir, capsys):
     assert main(["analyze", str(cwru_dir / CWRU_OUTER), "--shaft-hz", "900"]) == 1
     err = capsys.readouterr().err
     assert "too low for envelope analysis" in err and "(with --shaft-hz 900)" in err
+
+
+def test_a_strictly_periodic_impact_train_is_found_with_the_sync_preprocessing(tmp_path, capsys):
+    # A signal generator's outer race (a review): impacts exactly at BPFO ringing 3 kHz
+    # form a line spectrum, which the default CPW flattens (healthy, about 1 dB);
+    # --preprocessing cpw,sync also tries notching only the shaft harmonics, which keeps it.
+    from rotor_sim.model.kinematics import BearingGeometry, bearing_frequencies
+
+    from .conftest import impacts
+
+    rng = np.random.default_rng(3)
+    fs, n = 12_000.0, 120_000
+    bpfo = bearing_frequencies(BearingGeometry(9, 0.00794, 0.03904), 25.0).bpfo
+    x = impacts(n, fs, bpfo, 3000.0, 1.0, rng, slip=0.0) + 0.3 * rng.standard_normal(n)
+    np.save(tmp_path / "generator.npy", x)
+    args = ["analyze", str(tmp_path / "generator.npy"), "--fs", "12000", "--shaft-hz", "25",
+            "--bearing", BEARING, "--json"]
+    assert main(args) == 0
+    assert json.loads(capsys.readouterr().out)["verdict"] == []
+    assert main([*args, "--preprocessing", "cpw,sync"]) == 0
+    assert json.loads(capsys.readouterr().out)["verdict"] == ["bearing_outer_race"]
 
 
 def test_missing_rate_for_npy_names_the_option(tmp_path, capsys):
