@@ -139,7 +139,7 @@ class ShaftRecords:
     :meth:`compute_ahead` computes them on a worker thread while the caller goes on (the
     envelope bank): numpy and pocketfft release the GIL, so a free core takes the
     resampling and the DFTs, about 10 ms of the 26-29 ms a window takes on one thread
-    here (README, session 13). A record asked for but then not used (the axle
+    here (docs/history.md, session 13). A record asked for but then not used (the axle
     gear's, with an inner race or polygon found) costs its DFT on the worker.
 
     Attributes:
