@@ -27,7 +27,9 @@ def test_demo_records_judges_and_plots_an_outer_race_spall(tmp_path):
     result = subprocess.run(
         [sys.executable, "-m", "rotor_sim.cli", "demo", "--duration", str(DURATION_S),
          "--out", str(tmp_path), "--campbell-steps", "5"],
-        env=child_environment({**os.environ, "ROS_DOMAIN_ID": str(DOMAIN_ID)}),
+        # an empty compile cache: the engine compiles as on a fresh clone's first run
+        env=child_environment({**os.environ, "ROS_DOMAIN_ID": str(DOMAIN_ID),
+                               "NUMBA_CACHE_DIR": str(tmp_path / "numba_cache")}),
         capture_output=True, text=True, timeout=150)
     print(result.stdout, result.stderr)
     assert result.returncode == 0, result.stderr
@@ -42,7 +44,7 @@ def test_demo_records_judges_and_plots_an_outer_race_spall(tmp_path):
                  if line.startswith("whole recording"))
     assert whole.endswith("found: bearing_outer_race; injected: bearing_outer_race -> "
                           "MATCHES the ground truth"), whole
-    bags = [p for p in tmp_path.iterdir() if p.is_dir()]
+    bags = [p for p in tmp_path.iterdir() if p.is_dir() and p.name != "numba_cache"]
     assert len(bags) == 1
     bag = bags[0]
     assert f"bag: {bag}" in result.stdout

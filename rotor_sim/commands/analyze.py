@@ -63,22 +63,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--plot", metavar="OUT.png", help="write spectrum and envelope spectrum")
 
 
-#: The largest sample rate and shaft speed taken, Hz: a speed typed in rpm (1797 for CWRU's
-#: 29.95 Hz) or a rate in a wrong unit is refused with its option named, not analysed.
-MAX_FS_HZ = 1e7
-MAX_SHAFT_HZ = 1000.0  # 60 000 rev/min
-
-
-def _positive(option: str, text: str, high: float, unit: str = "Hz") -> float:
-    """``text`` as a number in (0, high], else a UsageError naming ``option`` and the range."""
+def _positive(option: str, text: str, high: float, hint: str = "") -> float:
+    """``text`` as a number in (0, high] Hz, else a UsageError naming ``option`` and the
+    range (``hint`` ending it for a value above ``high``)."""
     try:
         value = float(text)
     except ValueError:
         value = math.nan
     if not 0 < value <= high:
-        hint = " (a speed in Hz: rpm / 60)" if option == "--shaft-hz" and value > high else ""
         raise UsageError(f"{option} {text!r}: expected a number above 0 and at most "
-                         f"{high:g} {unit}{hint}")
+                         f"{high:g} Hz{hint if value > high else ''}")
     return value
 
 
@@ -328,15 +322,16 @@ def run(args: argparse.Namespace) -> int:
     from rotor_sim.dsp.errors import SignalError
     from rotor_sim.dsp.findings import verdict
     from rotor_sim.dsp.io import load_recording
+    from rotor_sim.dsp.signals import MAX_RATE_HZ, MAX_SHAFT_HZ, SHAFT_HINT
 
     def fail(code: int, message: str) -> int:
         print(f"rotor-sim analyze: error: {message}", file=sys.stderr)
         return code
 
     try:
-        fs = None if args.fs is None else _positive("--fs", args.fs, MAX_FS_HZ)
+        fs = None if args.fs is None else _positive("--fs", args.fs, MAX_RATE_HZ)
         shaft = None if args.shaft_hz is None else _positive("--shaft-hz", args.shaft_hz,
-                                                             MAX_SHAFT_HZ)
+                                                             MAX_SHAFT_HZ, SHAFT_HINT)
         bearing = None if args.bearing is None else parse_bearing(args.bearing)
         gear = None if args.gear is None else parse_gear(args.gear)
         orders = None if args.polygon_orders is None else parse_orders(args.polygon_orders)
@@ -380,10 +375,10 @@ def run(args: argparse.Namespace) -> int:
     try:
         analysis = analyse_tracked(recording.signal, fs, config, speed)
     except SignalError as err:
-        given = [f"{option} {text}" for option, text in (("--fs", args.fs),
-                                                          ("--shaft-hz", args.shaft_hz))
-                 if text is not None]
-        return fail(1, f"{args.path}: {err}" + (f" (with {', '.join(given)})" if given else ""))
+        fs_from = "--fs" if args.fs is not None else "the recording"
+        shaft_from = "--shaft-hz" if args.shaft_hz is not None else "the recording"
+        return fail(1, f"{args.path}: {err} (fs {fs:g} Hz from {fs_from}, shaft {shaft:g} Hz "
+                    f"from {shaft_from})")
     if args.json:
         out = {
             "path": str(args.path),

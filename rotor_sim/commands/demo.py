@@ -237,7 +237,8 @@ def record_run(
                 if supervisor.failures():
                     break  # reported below
                 if time.monotonic() > deadline:
-                    raise DemoError(f"the nodes did not connect within {READY_TIMEOUT_S:g} s")
+                    raise DemoError(f"the nodes did not connect, or the simulator did not "
+                                    f"build its engine, within {READY_TIMEOUT_S:g} s")
                 executor.spin_once(timeout_sec=0.05)
             # The demo sees the subscriptions; the simulator's publisher must match them too
             # before the first table goes out (a fresh CI run lost 9 tables with 0.3 s).

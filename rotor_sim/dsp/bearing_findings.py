@@ -44,6 +44,7 @@ from rotor_sim.dsp.findings import (
     BEARING_COMPONENTS,
     CAGE,
     INNER,
+    MAX_LEVEL,
     OUTER,
     ROLLING,
     DiagnosisConfig,
@@ -84,8 +85,9 @@ class EnvelopeBank:
 
 
 def bank_level(config: DiagnosisConfig, fs: float) -> int:
-    """The band bank's finest level at ``fs`` Hz: ``config.max_level``, or deeper, until its
-    bands are at most ``config.finest_band_hz`` wide.
+    """The band bank's finest level at ``fs`` Hz (the recording's rate, before any order
+    tracking): ``config.max_level``, or deeper, until its bands are at most
+    ``config.finest_band_hz`` wide; at most MAX_LEVEL.
 
     A review (2026-12-17): an outer race ringing at 3 kHz, found at 12 kHz in the 2-4 kHz
     band (12.8 dB), was healthy at 48 kHz (3.9 dB in the whole band), whose level-2 bands
@@ -94,7 +96,7 @@ def bank_level(config: DiagnosisConfig, fs: float) -> int:
     level = config.max_level
     if config.finest_band_hz is not None:
         level = max(level, math.ceil(math.log2(fs / 2 / config.finest_band_hz) - 1e-9))
-    return level
+    return min(level, MAX_LEVEL)
 
 
 def band_counts(max_level: int) -> list[int]:

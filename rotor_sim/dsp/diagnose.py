@@ -41,7 +41,14 @@ from rotor_sim.dsp.findings import (
 from rotor_sim.dsp.line_evidence import MIN_LINE_BINS
 from rotor_sim.dsp.order_tracking import angular_resample
 from rotor_sim.dsp.prewhiten import remove_discrete_lines
-from rotor_sim.dsp.signals import as_channels, check_rate, segments
+from rotor_sim.dsp.signals import (
+    MAX_RATE_HZ,
+    MAX_SHAFT_HZ,
+    SHAFT_HINT,
+    as_channels,
+    check_rate,
+    segments,
+)
 from rotor_sim.dsp.synchronous import ShaftRecords, gear_finding, polygon_finding
 from rotor_sim.model.kinematics import (
     COMPONENTS,
@@ -155,9 +162,10 @@ def _bearing_verdicts(
     rows = None if config.bearing_channels is None else \
         tuple(sorted(set(config.bearing_channels)))
     fmax = envelope_fmax(config, shaft_hz)
+    level = bank_level(config, fs)
     bands = None
     if config.band_selection == "kurtogram":
-        bands = kurtogram_bands(chans, fs, fmax, config.max_level)  # every channel's
+        bands = kurtogram_bands(chans, fs, fmax, level)  # every channel's
     lines_cut = None
     # With the segment as long as the window, CPW sets each bin's magnitude to one
     # whether its line was cut or not: nothing to do (the live node's 1 s windows).
@@ -169,7 +177,7 @@ def _bearing_verdicts(
         lines_cut = sfft.rfft(random_part - random_part.mean(axis=-1, keepdims=True),
                               axis=-1)
     bank = envelope_bank(spectrum if rows is None else spectrum[list(rows)], n, fs, fmax,
-                         shafts, bank_level(config, fs), config.preprocessing, bands, lines_cut,
+                         shafts, level, config.preprocessing, bands, lines_cut,
                          rows)
     if average is not None:
         power, windows = average("bank", bank.power, shaft_hz)
@@ -201,8 +209,8 @@ def analyse(
         SignalError: bad window, rate or speed, or nothing configured.
     """
     chans = as_channels(x)
-    fs = check_rate(fs)
-    shaft_hz = check_rate(shaft_hz, "shaft_hz")
+    fs = check_rate(fs, high=MAX_RATE_HZ)
+    shaft_hz = check_rate(shaft_hz, "shaft_hz", MAX_SHAFT_HZ, SHAFT_HINT)
     if not config.components():
         raise SignalError("nothing to diagnose: give a bearing, a gear or polygon orders")
     if config.bearing_channels is not None and max(config.bearing_channels) >= chans.shape[0]:
@@ -308,8 +316,9 @@ def analyse_tracked(
     if not varying:
         return analyse(chans.T, fs, float(np.mean(shaft_hz)), config, average)
     resampled, per_rev, mean_hz = angular_resample(chans, fs, shaft_hz, tacho_times)
-    if config.finest_band_hz is not None:  # in orders, as the window now is
-        config = replace(config, finest_band_hz=config.finest_band_hz / mean_hz)
+    # the bank's depth from the rate in Hz: per_rev x mean_hz is fs only to a rounding
+    # (25 610 Hz at 25.01 Hz), which took 25.6 kHz windows a level deeper (a review)
+    config = replace(config, max_level=bank_level(config, fs), finest_band_hz=None)
     return _orders_to_hz(analyse(resampled.T, float(per_rev), 1.0, config, average), mean_hz)
 
 

@@ -61,6 +61,10 @@ class GearMesh:
         return axle_hz * self.gear_teeth / self.pinion_teeth
 
 
+#: The finest band-bank level taken (4096 bands).
+MAX_LEVEL = 12
+
+
 @dataclass(frozen=True)
 class DiagnosisConfig:
     """What to look for and how sure to be.
@@ -82,11 +86,13 @@ class DiagnosisConfig:
         segment_s: Welch segment length, s (resolution 1/segment_s Hz); None: at least 1 s
             and long enough for the lowest characteristic frequency (see
             :func:`~rotor_sim.dsp.diagnose.segment_length`).
-        max_level: finest kurtogram level of the band bank (2**max_level bands).
+        max_level: finest kurtogram level of the band bank (2**max_level bands), or deeper
+            at rates above 25.6 kHz (``finest_band_hz``).
         finest_band_hz: the bank goes deeper than ``max_level`` where its finest bands
             would be wider than this, Hz (:func:`~rotor_sim.dsp.bearing_findings.bank_level`):
-            at rates above 25.6 kHz, whose level 2 is 3.2 kHz wide, so a 48 kHz recording is
-            offered the bands a 12 kHz one is. None: ``max_level`` alone.
+            at rates above 25.6 kHz, whose level 2 is 3.2 kHz wide, so a 48 kHz recording
+            is offered bands 2-3 kHz wide (level 3), as 12 and 25.6 kHz ones are 1.5-3.2 kHz
+            wide. None: ``max_level`` alone (``max_level=0``: the whole band only).
         sideband_orders: sidebands ±n·f_shaft, n = 1..sideband_orders, around each mesh
             harmonic: the family a localized tooth fault fills (the gear verdict's evidence).
         sideband_detect_db: least margin of the sideband family's TSA energy over its noise
@@ -146,7 +152,7 @@ class DiagnosisConfig:
             "slip": (self.slip, 0.0, 0.1),
             "false_alarm": (self.false_alarm, 0.0, 0.5),
             "harmonics": (self.harmonics, 0.5, 20),
-            "max_level": (self.max_level, -0.5, 12),
+            "max_level": (self.max_level, -0.5, MAX_LEVEL),
         }
         for name, (value, low, high) in checks.items():
             if not low < value <= high:
@@ -158,9 +164,9 @@ class DiagnosisConfig:
             raise SignalError(
                 f"line_removal_db = {self.line_removal_db!r}: must lie in [3, 40] dB (or None)"
             )
-        if self.finest_band_hz is not None and not self.finest_band_hz > 0:
-            raise SignalError(f"finest_band_hz = {self.finest_band_hz!r}: must be positive "
-                              "(or None)")
+        if self.finest_band_hz is not None and not 10.0 <= self.finest_band_hz <= 1e6:
+            raise SignalError(f"finest_band_hz = {self.finest_band_hz!r}: must lie in "
+                              "[10, 1e6] Hz (or None)")
         if self.segment_s is not None and not self.segment_s > 0:
             raise SignalError(f"segment_s = {self.segment_s!r}: must be positive (or None)")
         if any(int(n) != n or n < 1 for n in self.polygon_orders):

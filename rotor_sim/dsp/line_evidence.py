@@ -71,7 +71,7 @@ def line_margins(
 
     Returns:
         ``(peak_bin, margin_db)``, shape (..., k): the line's bin (the centre's where no bin
-        is a candidate) and 10·log10(peak/floor), -inf where
+        is a candidate or none has power) and 10·log10(peak/floor), -inf where
         there is no local maximum (with ``require_peak``), no power, or the window or its
         floor runs off the spectrum.
     """
@@ -96,9 +96,10 @@ def line_margins(
     within = np.abs(steps[1:-1]) <= half[:, None]  # (k, steps): each centre's own window
     candidates = np.where(within & (peaks | ~peak_only[:, None]), core, -1.0)
     peak = candidates.max(axis=-1)
-    # with no candidate, the centre itself (margin -inf): no line to report, and the
-    # harmonics of a comb are then sought at the expected multiples
-    offset = np.where(peak < 0, 0, np.argmax(candidates, axis=-1) - widest)
+    # with no candidate, or no power (a flat zero window, every bin a tied "peak"), the
+    # centre itself (margin -inf): no line to report, and the harmonics of a comb are then
+    # sought at the expected multiples
+    offset = np.where(peak > 0, np.argmax(candidates, axis=-1) - widest, 0)
     with np.errstate(divide="ignore", invalid="ignore"):
         margin = 10.0 * np.log10(peak / floor)
     margin = np.where(inside & (peak > 0) & np.isfinite(margin), margin, -np.inf)

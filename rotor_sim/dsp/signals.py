@@ -1,5 +1,7 @@
 """Checks shared by every diagnostics function: one place that says what a usable signal is."""
 
+import math
+
 import numpy as np
 
 from rotor_sim.dsp.errors import SignalError
@@ -38,14 +40,24 @@ def as_channels(x: np.ndarray, min_samples: int = 16) -> np.ndarray:
     return np.ascontiguousarray(arr.T, dtype=np.float64)
 
 
-def check_rate(fs: float, name: str = "fs") -> float:
-    """``fs`` as a float after checking it is a finite positive rate in Hz (or samples/rev)."""
+#: The largest sample rate and shaft speed the diagnostics take, Hz: a speed in rpm (1797
+#: for CWRU's 29.95 Hz) or a rate in a wrong unit is refused, named, not analysed.
+MAX_RATE_HZ = 1e7
+MAX_SHAFT_HZ = 1000.0  # 60 000 rev/min
+SHAFT_HINT = " (a speed in Hz: rpm / 60)"
+
+
+def check_rate(fs: float, name: str = "fs", high: float = math.inf, hint: str = "") -> float:
+    """``fs`` as a float after checking it is a finite rate in (0, high] Hz (or samples/rev);
+    ``hint`` ends the error for a value above ``high``."""
     try:
         value = float(fs)
     except (TypeError, ValueError):
         raise SignalError(f"{name} = {fs!r}: must be a positive number") from None
     if not (np.isfinite(value) and value > 0.0):
         raise SignalError(f"{name} = {fs!r}: must be a finite positive number")
+    if value > high:
+        raise SignalError(f"{name} = {fs!r}: must be at most {high:g} Hz{hint}")
     return value
 
 

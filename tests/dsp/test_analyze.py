@@ -103,7 +103,19 @@ def test_a_speed_too_high_for_the_rate_names_the_option_given(cwru_dir, capsys):
     # refuses it, and the error says which of the given options made it so.
     assert main(["analyze", str(cwru_dir / CWRU_OUTER), "--shaft-hz", "900"]) == 1
     err = capsys.readouterr().err
-    assert "too low for envelope analysis" in err and "(with --shaft-hz 900)" in err
+    assert "too low for envelope analysis" in err
+    assert "(fs 12000 Hz from the recording, shaft 900 Hz from --shaft-hz)" in err
+
+
+def test_a_recording_whose_speed_is_in_rpm_is_refused_naming_it(cwru_dir, tmp_path, capsys):
+    # The file's own speed is checked as --shaft-hz is (a review: 1797 rpm in an .npz's
+    # shaft_hz got "too low for envelope analysis up to 39168 Hz")
+    fields = dict(np.load(cwru_dir / CWRU_OUTER))
+    np.savez(tmp_path / "rpm.npz", **{**fields, "shaft_hz": np.array(1797.0)})
+    assert main(["analyze", str(tmp_path / "rpm.npz")]) == 1
+    err = capsys.readouterr().err
+    assert "shaft_hz = 1797.0: must be at most 1000 Hz (a speed in Hz: rpm / 60)" in err
+    assert "shaft 1797 Hz from the recording" in err
 
 
 def test_a_strictly_periodic_impact_train_is_found_with_the_sync_preprocessing(tmp_path, capsys):

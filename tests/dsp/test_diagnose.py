@@ -257,6 +257,9 @@ def test_kurtogram_band_selection_finds_the_outer_race_too(rng, nj2232):
         ({"slip": 0.5}, "slip"),
         ({"polygon_orders": (0,)}, "polygon_orders"),
         ({"segment_s": -1.0}, "segment_s"),
+        # a math domain error and an OverflowError in bank_level (a review)
+        ({"finest_band_hz": float("inf")}, "finest_band_hz"),
+        ({"finest_band_hz": 1e-320}, "finest_band_hz"),
     ],
 )
 def test_bad_options_are_errors(nj2232, kwargs, match):
@@ -401,3 +404,21 @@ def test_a_higher_sample_rate_offers_the_bands_a_lower_one_does(rng, finest_band
     else:
         assert high.detected and high.band_hz == pytest.approx(low.band_hz, abs=1.0)
         assert high.margin_db == pytest.approx(low.margin_db, abs=1.5)
+
+
+@pytest.mark.parametrize("fs", [25_600.0, 48_000.0])
+def test_an_order_tracked_window_has_the_bank_depth_of_its_rate_in_hz(rng, fs):
+    # Order tracking resamples at a whole number of samples per turn, so per_rev x the mean
+    # speed is fs only to a rounding (25 610 Hz at 25.01 Hz): taken as the rate, it put a
+    # 25.6 kHz window a level deeper (29 bands, not 12; a review). The depth comes from
+    # the rate in Hz: the same bands as at a constant speed, at 25.6 and at 48 kHz.
+    n = int(4 * fs)
+    config = DiagnosisConfig(bearing=BearingGeometry(9, 0.00794, 0.03904))
+    x = rng.standard_normal(n)
+    constant = analyse(x, fs, 25.0, config).bank.bands
+    for speeds in (np.linspace(24.5, 25.52, n), np.linspace(24.48, 25.5, n)):
+        tracked = analyse_tracked(x, fs, config, speeds).bank.bands
+        assert len(tracked) == len(constant), (len(tracked), len(constant))
+        widths = sorted({round(hi - lo, -2) for lo, hi in tracked})
+        assert widths == pytest.approx(sorted({round(hi - lo, -2) for lo, hi in constant}),
+                                       rel=0.02)

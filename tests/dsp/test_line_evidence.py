@@ -61,6 +61,8 @@ def test_a_comb_without_its_fundamental_reports_the_expected_line_and_its_multip
     line_bin, _, per_h = comb_evidence(power, 1.0, 400.0, 0.015, 2)
     assert float(line_bin[0]) == 400.0 and per_h[0, 0] == -np.inf
     assert per_h[0, 1] == pytest.approx(14.8, abs=0.1)
+    power[0, 380:420] = 0.0  # no power there: every bin a tied "peak" (a second review)
+    assert float(comb_evidence(power, 1.0, 400.0, 0.015, 2)[0][0]) == 400.0
 
 
 def test_each_line_has_its_own_floor_of_neighbours_within_a_tenth_of_its_frequency():

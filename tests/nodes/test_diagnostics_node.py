@@ -106,7 +106,8 @@ def test_healthy_stream_stays_ok_on_every_component():
         # and says so rather than "OK" on a channel it was never looked at on (a review)
         cage = by_name["bearing_cage"]
         assert cage.message.startswith("not judged (unresolved: needs segments of"), cage.message
-        assert (values(cage)["judged"], values(cage)["channel_name"]) == ("False", "")
+        assert [values(cage)[k] for k in ("judged", "channel", "channel_name")] == [
+            "False", "", ""]
     assert counts["windows"] >= 12
     assert sum(counts[k] for k in ("rejected_layout", "rejected_empty", "rejected_non_finite",
                                    "rejected_rate", "no_speed", "signal_error")) == 0
