@@ -440,8 +440,12 @@ def test_a_stream_that_stops_is_reported_and_the_last_verdicts_go_stale(capfd):
         stale = watcher.stale[0]
         assert said(DiagnosticStatus.STALE, topic)
         assert set(COMPONENTS) <= set(stale)
-        assert all(stale[c].message.startswith(f"STALE: {topic}") and "; last: OK: " in
-                   stale[c].message and values(stale[c])["window_end_s"] for c in COMPONENTS)
+        # the last verdicts repeated, the cage's "not judged" in 1 s windows among them
+        assert all(stale[c].message.startswith(f"STALE: {topic}")
+                   and ("; last: OK: " in stale[c].message
+                        or "; last: not judged (unresolved" in stale[c].message)
+                   and values(stale[c])["window_end_s"] for c in COMPONENTS), [
+            stale[c].message for c in COMPONENTS]
         restarts = []
         restart = node.diagnoser.restart
         node.diagnoser.restart = lambda: (restarts.append(True), restart())
