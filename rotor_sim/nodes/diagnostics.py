@@ -58,10 +58,11 @@ from rotor_sim.dsp.findings import (
     level_for,
 )
 from rotor_sim.dsp.indicators import indicators
-from rotor_sim.model.config import ConfigError, Gear, allowed_range, as_declared
+from rotor_sim.model.config import ConfigError, Gear, allowed_range
 from rotor_sim.model.faults import check_range
 from rotor_sim.model.kinematics import BearingGeometry, GeometryError
 from rotor_sim.nodes import DIAGNOSTICS_NODE, sample_table
+from rotor_sim.nodes.parameters import declared_value
 from rotor_sim.nodes.qos import DATA_QOS, LATCHED_QOS
 
 INDICATORS = ("rms", "peak", "crest_factor", "kurtosis")
@@ -268,12 +269,11 @@ class DiagnosticsNode(Node):
                                    "and the last verdicts are reported stale, s"),
         }
         for name, (default, doc) in specs.items():
-            # A float takes an integer too (``-p detect_db:=15``), checked by as_declared,
+            # A float takes an integer too (``-p detect_db:=15``), checked by declared_value,
             # which names the key; rclpy's type error would not.
             self.declare_parameter(name, default, ParameterDescriptor(
                 description=doc, dynamic_typing=isinstance(default, float)))
-        return {name: as_declared(name, self.get_parameter(name).value, default)
-                for name, (default, _) in specs.items()}
+        return {name: declared_value(self, name, default) for name, (default, _) in specs.items()}
 
     def _make_diagnoser(self, info: dict[str, str]) -> Diagnoser | None:
         """A Diagnoser for the parameters completed by ``info`` (accel/info's values), or

@@ -51,7 +51,6 @@ from rotor_sim.model.channels import LOAD_CHANNEL
 from rotor_sim.model.config import (
     ConfigError,
     allowed_range,
-    as_declared,
     build,
     load_transmission,
 )
@@ -70,6 +69,7 @@ from rotor_sim.model.scenario import (
 )
 from rotor_sim.model.simulation import Block, Simulation
 from rotor_sim.nodes import SIMULATOR_NODE, sample_table
+from rotor_sim.nodes.parameters import declared_value
 from rotor_sim.nodes.qos import CLOCK_QOS, DATA_QOS, LATCHED_QOS
 from rotor_sim.paths import default_config, resolve_scenario
 
@@ -347,15 +347,14 @@ class SimulatorNode(Node):
     def _declare_parameters(self) -> dict:
         def declare(name: str, default: Any, doc: str, changeable: bool = False) -> Any:
             # A number takes an integer too (``ros2 param set ... 120``, ``-p settle_s:=2``),
-            # checked by _on_parameters or, for a float read at start, by as_declared, which
+            # checked by _on_parameters or, for a float read at start, by declared_value, which
             # name the key; rclpy's type error would refuse it.
             self.declare_parameter(name, default, ParameterDescriptor(
                 description=doc, dynamic_typing=changeable or isinstance(default, float)))
-            value = self.get_parameter(name).value
             if changeable:
-                return value
+                return self.get_parameter(name).value
             self._start_only.add(name)
-            return as_declared(name, value, default)
+            return declared_value(self, name, default)
 
         values = {
             "config": declare("config", "", "transmission params YAML ('' = the seed's)"),

@@ -612,6 +612,7 @@ def test_a_float_parameter_takes_an_integer_and_a_wrong_type_is_refused_naming_t
         node = diagnostics(g.context, detect_db=10, window_s=2)
         assert node.params["detect_db"] == 10.0 and isinstance(node.params["detect_db"], float)
         assert node.params["window_s"] == 2.0 and isinstance(node.params["window_s"], float)
+        assert node.get_parameter("detect_db").type_ == Parameter.Type.DOUBLE  # stored so
         result = node.set_parameters([Parameter("error_db", value=30)])[0]
         assert not result.successful
         assert "error_db: read at start only" in result.reason

@@ -166,6 +166,9 @@ def test_a_float_read_at_start_takes_an_integer_and_a_wrong_type_is_refused_nami
         node = simulator(g.context, settle_s=0, max_speedup=3, max_lag_s=1)
         assert node.speedup == 3.0 and isinstance(node.speedup, float)
         assert node.max_lag_s == 1.0 and isinstance(node.max_lag_s, float)
+        # and stored as the float the node uses (`ros2 param get` had said "Integer value")
+        assert [node.get_parameter(k).type_ for k in ("settle_s", "max_speedup")] == [
+            Parameter.Type.DOUBLE] * 2
         node.destroy_node()
         with pytest.raises(ConfigError, match=r"^settle_s = 'long': expected a number"):
             simulator(g.context, settle_s="long")
