@@ -98,9 +98,9 @@ def test_bad_options_give_one_line_and_exit_2(cwru_dir, capsys, extra, option):
     assert "Traceback" not in err
 
 
-def test_a_speed_too_high_for_the_rate_names_the_option_given(cwru_dir, capsys):
+def test_a_speed_too_high_for_the_rate_says_where_rate_and_speed_came_from(cwru_dir, capsys):
     # 900 Hz is a speed, but 3 harmonics of its BPFI lie far above 6 kHz: the analysis
-    # refuses it, and the error says which of the given options made it so.
+    # refuses it, and the error says which value came from an option, which from the file.
     assert main(["analyze", str(cwru_dir / CWRU_OUTER), "--shaft-hz", "900"]) == 1
     err = capsys.readouterr().err
     assert "too low for envelope analysis" in err
