@@ -10,9 +10,11 @@ setup:
 demo: setup
 	$(PY) -m rotor_sim.cli demo
 
-test: setup
-	$(PY) -m ruff check .
+test: setup lint
 	$(PY) -m pytest
+
+lint: setup
+	$(PY) -m ruff check .
 
 bench: setup
 	$(PY) benchmarks/realtime.py

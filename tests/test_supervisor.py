@@ -222,3 +222,18 @@ def test_an_interrupt_before_a_command_handles_signals_exits_130(monkeypatch):
 
     monkeypatch.setattr(modal, "run", interrupted)
     assert cli.main(["modal"]) == 130
+
+
+def test_up_refuses_a_scenario_the_simulator_would_before_any_node_starts(capsys,
+                                                                          monkeypatch):
+    # A user review: `up --scenario innerrace` printed "diagnostics, simulator running",
+    # then the simulator exited 2 and up 1. As demo does, it is refused first, in one line.
+    from rotor_sim import cli, supervisor
+
+    def no_nodes(*args, **kwargs):
+        raise AssertionError("a node was started")
+
+    monkeypatch.setattr(supervisor, "Supervisor", no_nodes)
+    assert cli.main(["up", "--scenario", "innerrace"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--scenario innerrace" in err and "inner_race" in err

@@ -51,8 +51,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--preprocessing", metavar="M,M,...",
         help="removals of the deterministic part before the envelope: cpw (cepstral "
         "pre-whitening, default), sync (the shaft harmonics notched: keeps a strictly "
-        "periodic impact train, as a signal generator makes, which cpw takes for lines), raw "
-        "(none); several are each tried")
+        "periodic impact train, as a signal generator makes, which cpw takes for lines; on "
+        "real recordings it names wrong components), raw (none); several are each tried")
     parser.add_argument(
         "--bearing-channel", metavar="NAME|N",
         help="channel the bearings are judged on, the one along their load: a name the file "
@@ -346,6 +346,10 @@ def run(args: argparse.Namespace) -> int:
     except SignalError as err:
         return fail(1, str(err))
     warnings = list(recording.warnings)
+    if preprocessing is not None and set(preprocessing) != {"cpw"}:
+        warnings.append(f"--preprocessing {','.join(preprocessing)}: meant for test signals; "
+                        "sync and raw keep a real machine's discrete lines (on 9 of the 13 "
+                        "CWRU records cpw,sync names a wrong or an extra component)")
     for option, given, own, unit in (("--fs", fs, recording.fs, "Hz"),
                                       ("--shaft-hz", shaft, recording.shaft_hz, "Hz")):
         if given is not None and own is not None and abs(given - own) > 1e-3 * own:

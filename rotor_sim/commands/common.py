@@ -126,3 +126,21 @@ def spin_until_stopped(executor: "Executor", stop: list,
     :func:`ros_session`) or ``done()`` is true."""
     while not stop and not done():
         executor.spin_once(timeout_sec=0.1)
+
+
+def check_scenario(fault: str) -> None:
+    """Build the simulation the simulator node will build (its transmission, the scenario
+    checked against it), so that a scenario it would refuse is refused before it starts.
+
+    Raises:
+        ConfigError: a missing or invalid scenario, or one the engine cannot run; one line.
+        SimulationError: no static equilibrium under the scenario's loads.
+    """
+    from rotor_sim.model.config import load_transmission, read_params
+    from rotor_sim.model.scenario import load_scenario
+    from rotor_sim.model.simulation import Simulation
+    from rotor_sim.paths import config_dir, default_config, resolve_scenario
+
+    config = read_params(config_dir() / "simulator.yaml", "config") or default_config()
+    transmission = load_transmission(config)
+    Simulation(transmission, load_scenario(resolve_scenario(fault), transmission))

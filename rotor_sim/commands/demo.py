@@ -80,24 +80,6 @@ class DemoError(RuntimeError):
         self.nodes = nodes
 
 
-def check_scenario(fault: str) -> None:
-    """Build the simulation the simulator node will build (its transmission, the scenario
-    checked against it), so that a scenario it would refuse is refused before it starts.
-
-    Raises:
-        ConfigError: a missing or invalid scenario, or one the engine cannot run; one line.
-        SimulationError: no static equilibrium under the scenario's loads.
-    """
-    from rotor_sim.model.config import load_transmission, read_params
-    from rotor_sim.model.scenario import load_scenario
-    from rotor_sim.model.simulation import Simulation
-    from rotor_sim.paths import config_dir, default_config, resolve_scenario
-
-    config = read_params(config_dir() / "simulator.yaml", "config") or default_config()
-    transmission = load_transmission(config)
-    Simulation(transmission, load_scenario(resolve_scenario(fault), transmission))
-
-
 def simulator_params(scenario: str, path: Path) -> Path:
     """``config/simulator.yaml`` with the scenario and ``use_sim_time`` (the demo's clock).
 
@@ -448,6 +430,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"rotor-sim demo: --speedup: allowed 0 (as fast as possible) or more, "
               f"got {args.speedup:g}", file=sys.stderr)
         return 2
+    from rotor_sim.commands.common import check_scenario
+
     try:
         check_scenario(args.fault)
     except Exception as error:  # ConfigError, SimulationError: one line, not a traceback

@@ -67,8 +67,17 @@ def children(scenario: str | None, record: str | None, bridge: bool) -> list[Chi
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run until Ctrl-C / SIGTERM; 1 if a node died on its own or could not start."""
+    """Run until Ctrl-C / SIGTERM; 1 if a node died on its own or could not start, 2 for a
+    scenario the simulator would refuse (checked before any node starts)."""
+    from rotor_sim.commands.common import check_scenario
     from rotor_sim.supervisor import Supervisor, SupervisorError
+
+    if args.scenario is not None:
+        try:
+            check_scenario(args.scenario)
+        except Exception as error:  # ConfigError, SimulationError: one line, no traceback
+            print(f"rotor-sim up: --scenario {args.scenario}: {error}", file=sys.stderr)
+            return 2
 
     try:
         with Supervisor(children(args.scenario, args.record, args.bridge),

@@ -234,10 +234,13 @@ class RateMeter:
 
     def __init__(self, window: int = 10000) -> None:
         self.times: deque[float] = deque(maxlen=window + 1)
+        self.count = 0  # messages received
+        self._reported = 0  # ... when the last report was made
 
     def tick(self, t_s: float | None = None) -> None:
         """Record one message received at ``t_s`` (monotonic seconds; now if None)."""
         self.times.append(time.monotonic() if t_s is None else t_s)
+        self.count += 1
 
     def stats(self) -> dict | None:
         """Average rate (Hz) and min / max / std dev of the periods (s); None below two messages."""
@@ -254,10 +257,15 @@ class RateMeter:
         }
 
     def report(self) -> str | None:
-        """The two lines ``ros2 topic hz`` prints, or None before two messages."""
+        """The two lines ``ros2 topic hz`` prints, ``no new messages`` as it does when none
+        came since the last report (the last rate was repeated for ever after a publisher
+        stopped), or None before two messages."""
         s = self.stats()
         if s is None:
             return None
+        if self.count == self._reported:
+            return "no new messages"
+        self._reported = self.count
         return (
             f"average rate: {s['rate_hz']:.3f}\n"
             f"\tmin: {s['min_s']:.3f}s max: {s['max_s']:.3f}s std dev: {s['std_s']:.5f}s "

@@ -136,7 +136,10 @@ def test_a_strictly_periodic_impact_train_is_found_with_the_sync_preprocessing(t
     assert main(args) == 0
     assert json.loads(capsys.readouterr().out)["verdict"] == []
     assert main([*args, "--preprocessing", "cpw,sync"]) == 0
-    assert json.loads(capsys.readouterr().out)["verdict"] == ["bearing_outer_race"]
+    out = json.loads(capsys.readouterr().out)
+    assert out["verdict"] == ["bearing_outer_race"]
+    # not for real recordings (CWRU: 9 of 13 wrong so, a user review), which it says
+    assert any("meant for test signals" in w for w in out["warnings"])
 
 
 def test_missing_rate_for_npy_names_the_option(tmp_path, capsys):

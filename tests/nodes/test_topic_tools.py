@@ -353,3 +353,8 @@ def test_rate_meter_from_known_times():
     stats = meter.stats()
     assert stats["rate_hz"] == pytest.approx(3 / 0.4)
     assert (stats["min_s"], stats["max_s"], stats["window"]) == (pytest.approx(0.1), 0.2, 3)
+    assert meter.report().startswith("average rate: 7.500")
+    # a publisher that stopped: as ros2 topic hz, not its last rate again (a user review)
+    assert meter.report() == "no new messages"
+    meter.tick(0.5)
+    assert meter.report().startswith("average rate: 8.000")
