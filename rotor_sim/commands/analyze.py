@@ -178,6 +178,17 @@ def parse_orders(text: str) -> tuple[int, ...]:
     return tuple(int(t) for t in items)
 
 
+def _finding_json(finding: Finding, channels: tuple[str, ...] | None) -> dict:
+    """A finding as ``--json`` prints it: its channel's name beside its index, as the
+    diagnostics node's KeyValues carry it, and neither for a component not judged."""
+    out = finding.as_dict()
+    judged = finding.judged
+    out["channel_name"] = channels[finding.channel] if judged and channels else None
+    if not judged:
+        out["channel"] = None
+    return out
+
+
 PREPROCESSING = ("cpw", "sync", "raw")
 
 
@@ -203,9 +214,10 @@ def _line_name(f: Finding) -> str:
 def _report(findings: list[Finding], path: Path, fs: float, shaft_hz: float) -> str:
     lines = [f"{path}: fs {fs:g} Hz, shaft {shaft_hz:.4f} Hz"]
     lines.append(f"{'component':<24} {'line':<10} {'detected':<8} {'f Hz':>9} {'expected':>9} "
-                 f"{'margin dB':>9}")
+                 f"{'margin dB':>9} {'needs dB':>8}  method")
     for f in findings:
-        judged = f"{f.margin_db:9.1f}" if f.judged else f"  {f.method}"
+        judged = f"{f.margin_db:9.1f} {f.threshold_db:8.1f}  {f.method}" if f.judged else \
+            f"  {f.method}"
         lines.append(
             f"{f.component:<24} {_line_name(f):<10} {'yes' if f.detected else 'no':<8} "
             f"{f.frequency_hz:9.2f} {f.expected_hz:9.2f} {judged}"
@@ -392,7 +404,7 @@ def run(args: argparse.Namespace) -> int:
             "warnings": warnings,
             "verdict": verdict(analysis.findings),
             "not_judged": [f.component for f in analysis.findings if not f.judged],
-            "findings": [f.as_dict() for f in analysis.findings],
+            "findings": [_finding_json(f, recording.channels) for f in analysis.findings],
         }
         print(json.dumps(out, indent=2))
     else:

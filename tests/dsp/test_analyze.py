@@ -39,7 +39,12 @@ def test_text_report_and_plot(cwru_dir, tmp_path, capsys, monkeypatch):
                                                                  save(fig, *a, **k)))
     png = tmp_path / "out.png"
     assert main(["analyze", str(cwru_dir / CWRU_OUTER), "--plot", str(png)]) == 0
-    assert "verdict: bearing_outer_race" in capsys.readouterr().out
+    text = capsys.readouterr().out
+    assert "verdict: bearing_outer_race" in text
+    # each margin beside the threshold it was judged against (a user review: the table had
+    # "yes 8.9" where the JSON's threshold was 9.5)
+    outer = next(line for line in text.splitlines() if line.startswith("bearing_outer_race"))
+    assert outer.split()[5:8] == ["19.0", "6.0", "cpw"], outer
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert main(["analyze", str(cwru_dir / CWRU_OUTER), "--json"]) == 0
     findings = json.loads(capsys.readouterr().out)["findings"]

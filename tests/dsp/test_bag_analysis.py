@@ -94,7 +94,11 @@ def test_bearings_are_judged_on_the_load_channel_the_bag_names(tmp_path, capsys,
         bag = tmp_path / f"{name}{'_'.join(options)}"
         write_bag(bag, signal, nj2232, load_channel=name)
         assert main(["analyze", str(bag), "--json", *options]) == 0
-        verdicts[(name, *options[1:])] = json.loads(capsys.readouterr().out)["verdict"]
+        out = json.loads(capsys.readouterr().out)
+        verdicts[(name, *options[1:])] = out["verdict"]
+        # the channel judged, by its name as the node's KeyValues give it (it was missing)
+        outer = next(f for f in out["findings"] if f["component"] == "bearing_outer_race")
+        assert outer["channel_name"] == ("ax" if options or name == "ax" else "az")
     assert verdicts == {("az",): [], ("ax",): ["bearing_outer_race"],
                         ("az", "ax"): ["bearing_outer_race"], ("az", "0"): ["bearing_outer_race"]}
 
