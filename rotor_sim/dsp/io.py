@@ -135,24 +135,22 @@ def bearing_from(path: Path, fields: dict) -> BearingGeometry | None:
 
     try:
         if "rollers" in fields:
-            count, diameters, angle = _whole(path, fields, "rollers"), {
-                "roller_diameter": float(fields["roller_diameter"]),
-                "pitch_diameter": float(fields["pitch_diameter"])}, \
-                float(fields.get("contact_angle", 0.0))
+            count = _whole(path, fields, "rollers")
+            roller, pitch = float(fields["roller_diameter"]), float(fields["pitch_diameter"])
+            angle = float(fields.get("contact_angle", 0.0))
         elif "n_balls" in fields:
-            count, diameters, angle = _whole(path, fields, "n_balls"), {
-                "roller_diameter": float(fields["ball_diam_in"]) * INCH,
-                "pitch_diameter": float(fields["pitch_diam_in"]) * INCH}, \
-                math.radians(float(fields.get("contact_angle_deg", 0.0)))
+            count = _whole(path, fields, "n_balls")
+            roller = float(fields["ball_diam_in"]) * INCH
+            pitch = float(fields["pitch_diam_in"]) * INCH
+            angle = math.radians(float(fields.get("contact_angle_deg", 0.0)))
         else:
             return None
-        for key, value in diameters.items():
+        for key, value in (("roller_diameter", roller), ("pitch_diameter", pitch)):
             low, high = allowed_range(RollerBearingSpec, key)
             if not low <= value <= high:
                 raise RecordingError(f"{path}: bearing {key} = {value:g} m: expected {low:g} "
                                      f"to {high:g} m")
-        return BearingGeometry(count, diameters["roller_diameter"], diameters["pitch_diameter"],
-                               angle)
+        return BearingGeometry(count, roller, pitch, angle)
     except KeyError as err:
         raise RecordingError(f"{path}: bearing field {err} missing") from None
     except (GeometryError, TypeError, ValueError) as err:

@@ -641,11 +641,11 @@ class DiagnosticsNode(Node):
             # in every window would be an alarm nobody can clear; the message says so
             message = f"not judged ({finding.method})"
         values = {k: _text(v) for k, v in d.items() if k not in ("component", "level")}
-        if not finding.judged:  # looked at on no channel
-            values["channel"] = ""
-        values.update(channel_name=self.channels[finding.channel] if finding.judged else "",
+        values.update(channel_name=self.channels[finding.channel],
                       error_threshold_db=f"{error_db:.2f}", shaft_hz=f"{shaft_hz:.4f}",
                       window_end_s=f"{end_s:.4f}")
+        if not finding.judged:  # looked at on no channel
+            values.update(channel="", channel_name="")
         return DiagnosticStatus(level=bytes([int(finding.level)]), name=finding.component,
                                 message=message, hardware_id=frame_id,
                                 values=[KeyValue(key=k, value=v) for k, v in values.items()])
